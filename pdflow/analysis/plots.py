@@ -1,0 +1,42 @@
+"""PNG figures of a run (rank 0 only; matplotlib with the Agg backend, no display needed)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+
+PROBE_UNITS = {"u_x": "m", "u_y": "m", "v_x": "m/s", "v_y": "m/s", "dilatation": "-"}
+
+
+def plot_probes(path, times, probes, series, title):
+    """One panel per probe field kind, all probes of that kind overlaid against time."""
+    kinds = sorted({p["field"] for p in probes})
+    fig, axes = plt.subplots(len(kinds), 1, figsize=(7, 2.6 * len(kinds)), squeeze=False,
+                             sharex=True)
+    for ax, kind in zip(axes[:, 0], kinds):
+        for probe in probes:
+            if probe["field"] == kind:
+                ax.plot(times, series[probe["name"]], label=probe["name"])
+        ax.set_ylabel(f"{kind} [{PROBE_UNITS[kind]}]")
+        ax.legend(fontsize="small")
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[0, 0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_energy(path, times, kinetic, strain):
+    fig, ax = plt.subplots(figsize=(7, 3))
+    total = [k + s for k, s in zip(kinetic, strain)]
+    ax.plot(times, kinetic, label="kinetic")
+    ax.plot(times, strain, label="strain")
+    ax.plot(times, total, "k", label="total")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("energy [J/m]")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,160 @@
+"""The command line: ``python -m pdflow run|scenes|show|doctor``.
+
+PETSc options share the command line: every token that is not pdflow's own goes to
+``petsc4py.init`` before the first PETSc import, so ``-log_view`` or ``-flow_ksp_type cg``
+work as in any PETSc program. Put the scene name before PETSc options (a PETSc option's
+value would otherwise swallow it).
+
+Exit codes: 0 done, 2 bad input (scene, override, unstable dt), 3 the run went numerically
+unstable, 1 anything else.
+"""
+
+import argparse
+import os
+import sys
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_UNSTABLE = 0, 1, 2, 3
+
+OPTIONS_WITH_VALUE = ("-o", "--output", "--set")
+FLAGS = ("-h", "--help")
+
+
+def looks_like_number(token):
+    try:
+        float(token)
+        return True
+    except ValueError:
+        return False
+
+
+def is_option(token):
+    return token.startswith("-") and not looks_like_number(token)
+
+
+def split_petsc_options(tokens):
+    """(pdflow's tokens, PETSc's tokens): a PETSc option takes the next token if it is a value."""
+    ours, petsc = [], []
+    k = 0
+    while k < len(tokens):
+        token = tokens[k]
+        if token in OPTIONS_WITH_VALUE:
+            ours += tokens[k:k + 2]
+            k += 2
+            continue
+        if token in FLAGS or token.split("=")[0] in OPTIONS_WITH_VALUE or not is_option(token):
+            ours.append(token)
+        else:
+            petsc.append(token)
+            if k + 1 < len(tokens) and not is_option(tokens[k + 1]):
+                petsc.append(tokens[k + 1])
+                k += 1
+        k += 1
+    return ours, petsc
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="python -m pdflow",
+                                description="pdflow: hybrid FEM/peridynamic poroelasticity "
+                                            "on PETSc. PETSc options may follow.")
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scene")
+    run.add_argument("scene", nargs="?", default=None,
+                     help="built-in scene name or YAML file (default: the default scene)")
+    run.add_argument("-o", "--output", default=None,
+                     help="output folder (default: pdflow-out/<scene name>)")
+    add_set_option(run)
+    sub.add_parser("scenes", help="list the built-in scenes")
+    show = sub.add_parser("show", help="print a resolved scene as YAML")
+    show.add_argument("scene", nargs="?", default=None)
+    add_set_option(show)
+    sub.add_parser("doctor", help="check the PETSc / MPI / HDF5 stack")
+    return p
+
+
+def add_set_option(p):
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene field by its dotted path, e.g. grid.dx=0.001")
+
+
+def init_petsc(petsc_tokens):
+    import petsc4py
+    petsc4py.init([sys.argv[0]] + petsc_tokens)
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    ours, petsc_tokens = split_petsc_options(argv)
+    args = parser().parse_args(ours)
+    init_petsc(petsc_tokens)
+    from pdflow.errors import PdflowError
+    try:
+        return COMMANDS[args.command](args)
+    except PdflowError as err:
+        report(f"pdflow: error: {err}")
+        return err.exit_code
+
+
+def report(text):
+    from mpi4py import MPI
+    if MPI.COMM_WORLD.rank == 0:
+        print(text, file=sys.stderr, flush=True)
+
+
+def scene_name(args):
+    from pdflow.scene import DEFAULT_SCENE
+    return args.scene or DEFAULT_SCENE
+
+
+def command_run(args):
+    from mpi4py import MPI
+    from pdflow.scene import load_scene
+    from pdflow.simulation import build
+    comm = MPI.COMM_WORLD
+    scene = load_scene(scene_name(args), args.set)
+    simulation = build(scene, comm)
+    outdir = args.output or os.path.join("pdflow-out", scene["name"])
+    if comm.rank == 0:
+        os.makedirs(outdir, exist_ok=True)
+    comm.Barrier()
+    simulation.run(outdir)
+    return EXIT_OK
+
+
+def command_scenes(args):
+    from pdflow.scene import builtin_names, read_raw
+    for name in builtin_names():
+        description = str(read_raw(name).get("description", "")).strip().splitlines()
+        print(f"{name:<28s} {description[0] if description else ''}")
+    return EXIT_OK
+
+
+def command_show(args):
+    from pdflow.scene import dump_scene, load_scene
+    print(dump_scene(load_scene(scene_name(args), args.set)), end="")
+    return EXIT_OK
+
+
+def command_doctor(args):
+    from pdflow.doctor import doctor
+    return doctor()
+
+
+COMMANDS = {"run": command_run, "scenes": command_scenes, "show": command_show,
+            "doctor": command_doctor}
+
+
+def guarded_main():
+    """main() with an MPI-wide abort on an unexpected error, so no rank is left waiting."""
+    try:
+        code = main()
+    except SystemExit:
+        raise
+    except BaseException:
+        import traceback
+        traceback.print_exc()
+        sys.stderr.flush()
+        from mpi4py import MPI
+        if MPI.COMM_WORLD.size > 1:
+            MPI.COMM_WORLD.Abort(EXIT_FAILURE)
+        code = EXIT_FAILURE
+    sys.exit(code)

@@ -1,0 +1,82 @@
+"""The explicit central-difference update of the solid (paper Eq. 3.11).
+
+v^{n+1/2} = v^{n-1/2} + dt a^n,   u^{n+1} = u^n + dt v^{n+1/2},   a^n = (f_int(u^n) + b(t_n)) / rho
+
+Velocities live at half steps (the paper's v^{n+1} read at n + 1/2). The start
+v^{-1/2} = v^0 - dt/2 a^0 makes the scheme second order from the first step. The energy this
+scheme conserves for a linear system is E^n = 1/2 v^{n-1/2} M v^{n+1/2} + U(u^n): that
+time-centred kinetic energy is what ``energies`` reports.
+"""
+
+import numpy as np
+
+
+class CentralDifference:
+    """State (u as a global Vec, v at the half step) and one explicit step of the solid."""
+
+    def __init__(self, grid, solid, loads, dt, stages):
+        self.grid, self.solid, self.loads, self.dt = grid, solid, loads, dt
+        self.stages = stages
+        self.u = grid.da_vector.createGlobalVec()
+        self.u.set(0.0)
+        self.v_half = np.zeros((grid.ny_local, grid.nx_local, 2))
+        self.t = 0.0
+        self.step_index = 0
+        self.rho = solid.material.rho
+
+    def displacement(self):
+        """Owned displacement as a [j, i, c] view (writable: it is the Vec's array)."""
+        return self.grid.vector_array(self.u)
+
+    def acceleration(self):
+        with self.stages("PD force"):
+            f = self.solid.force(self.u)
+        return (f + self.loads.body_force(self.t)) / self.rho
+
+    def start(self, initial_velocity=None):
+        """Set v^{-1/2} from v^0 so that v^{1/2} = v^0 + dt/2 a^0."""
+        v0 = np.zeros_like(self.v_half) if initial_velocity is None else initial_velocity
+        self.v_half = v0 - 0.5 * self.dt * self.acceleration()
+
+    def advance(self, observe=None):
+        """One step from t_n to t_{n+1}; ``observe(snapshot)`` sees the state at t_n."""
+        a = self.acceleration()
+        v_minus = self.v_half
+        self.v_half = v_minus + self.dt * a
+        if observe is not None:
+            observe(Snapshot(self, v_minus, self.v_half))
+        with self.stages("Update"):
+            self.displacement()[...] += self.dt * self.v_half
+        self.step_index += 1
+        self.t = self.step_index * self.dt
+
+    def observe_now(self, observe):
+        """Show the state at the current t_n without advancing (one force evaluation)."""
+        v_plus = self.v_half + self.dt * self.acceleration()
+        observe(Snapshot(self, self.v_half, v_plus))
+
+    def destroy(self):
+        self.u.destroy()
+
+
+class Snapshot:
+    """The solid at t_n, seen between the half-step velocities v^{n-1/2} and v^{n+1/2}."""
+
+    def __init__(self, model, v_minus, v_plus):
+        self.model, self.v_minus, self.v_plus = model, v_minus, v_plus
+        self.t, self.step_index = model.t, model.step_index
+
+    def fields(self):
+        grid = self.model.grid
+        return {"displacement": self.model.displacement(),
+                "velocity": 0.5 * (self.v_minus + self.v_plus),
+                "dilatation": self.model.solid.theta[grid.owned]}
+
+    def local_energies(self):
+        """This rank's (kinetic, strain) energy per unit thickness at t_n, J/m."""
+        model = self.model
+        V = model.grid.dx * model.grid.dx
+        kinetic = 0.5 * model.rho * V * float(np.sum(self.v_minus * self.v_plus))
+        with model.stages("Energy"):
+            W = model.solid.strain_energy_density_of_last_force()
+        return kinetic, float(np.sum(W)) * V

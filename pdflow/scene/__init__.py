@@ -1,0 +1,169 @@
+"""Scenes: loading a YAML file or a built-in by name, ``--set`` overrides, validation.
+
+``load_scene(name_or_path, overrides)`` returns the resolved scene: a plain nested dict with
+every default filled in, checked field by field and for combinations of fields, before
+anything is built or written.
+"""
+
+import copy
+import os
+import re
+from importlib import resources
+
+import yaml
+
+from pdflow.errors import SceneError
+from pdflow.scene.definition import SCENE
+from pdflow.scene.schema import lookup_node, validate_node
+
+BUILTIN_PACKAGE = "pdflow.scene.builtin"
+
+
+class SceneLoader(yaml.SafeLoader):
+    """YAML 1.1 reads 1e9 and 10.0e9 as strings (its floats need a sign in the exponent);
+    scenes are full of such numbers, so this loader reads them as floats."""
+
+
+SceneLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$|"
+               r"^[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?$|"
+               r"^[-+]?[0-9][0-9_]*\.[0-9_]*$|"
+               r"^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"),
+    list("-+0123456789."))
+
+
+def parse_yaml(text):
+    return yaml.load(text, Loader=SceneLoader)
+DEFAULT_SCENE = "elastic-wave"
+
+
+def builtin_names():
+    """Names of the built-in scenes, sorted."""
+    files = resources.files(BUILTIN_PACKAGE).iterdir()
+    return sorted(f.name[:-5] for f in files if f.name.endswith(".yaml"))
+
+
+def read_raw(name_or_path):
+    """The raw mapping of a built-in scene or a YAML file; a YAML error is a SceneError."""
+    if os.path.exists(name_or_path):
+        with open(name_or_path, encoding="utf-8") as f:
+            text, origin = f.read(), name_or_path
+    elif name_or_path in builtin_names():
+        text = resources.files(BUILTIN_PACKAGE).joinpath(f"{name_or_path}.yaml").read_text()
+        origin = f"built-in scene {name_or_path}"
+    else:
+        raise SceneError(f"scene {name_or_path!r} is neither a file nor a built-in scene "
+                         f"({', '.join(builtin_names())})")
+    try:
+        raw = parse_yaml(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or "not valid YAML"
+        raise SceneError(f"{origin}: malformed YAML{where}: {problem}") from None
+    if not isinstance(raw, dict):
+        raise SceneError(f"{origin}: a scene must be a YAML mapping, got {type(raw).__name__}")
+    return raw
+
+
+def parse_override(text):
+    """Split ``key.path=value`` and parse the value as a YAML scalar or list."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise SceneError(f"--set {text!r}: expected key.path=value")
+    try:
+        return key.strip(), parse_yaml(value)
+    except yaml.YAMLError:
+        raise SceneError(f"--set {text!r}: the value is not valid YAML") from None
+
+
+def apply_override(raw, key, value):
+    """Set a dotted path in the raw scene, creating mappings on the way."""
+    lookup_node(SCENE, key)
+    parts = key.split(".")
+    node = raw
+    for depth, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            node = node[list_index(node, part, parts[:depth + 1])]
+        else:
+            if node.get(part) is None:
+                node[part] = {}
+            node = node[part]
+    last = parts[-1]
+    if isinstance(node, list):
+        node[list_index(node, last, parts)] = value
+    else:
+        node[last] = value
+
+
+def list_index(node, part, parts):
+    if not part.isdigit() or int(part) >= len(node):
+        raise SceneError(f"--set {'.'.join(parts)}: index {part} is not in a list of "
+                         f"{len(node)} entries")
+    return int(part)
+
+
+def load_scene(name_or_path=DEFAULT_SCENE, overrides=()):
+    """Resolve a scene: read it, apply ``--set`` overrides, validate it whole."""
+    raw = copy.deepcopy(read_raw(name_or_path))
+    for text in overrides:
+        apply_override(raw, *parse_override(text))
+    scene = validate_node(SCENE, raw, "")
+    check_combinations(scene)
+    return scene
+
+
+def check_combinations(scene):
+    """Checks that involve several fields at once."""
+    dom, grid = scene["domain"], scene["grid"]
+    horizon = grid["m_r"] * grid["dx"]
+    for side_name, extent in (("width", dom["width"]), ("height", dom["height"])):
+        if extent < 2.0 * horizon * (1.0 - 1e-9):
+            raise SceneError(f"domain.{side_name} = {extent:g} m is too small for the horizon "
+                             f"delta = m_r dx = {horizon:g} m: it must be at least "
+                             f"2 delta = {2 * horizon:g} m")
+        points = extent / grid["dx"]
+        if abs(points - round(points)) > 1e-6 * points:
+            raise SceneError(f"domain.{side_name} = {extent:g} m is not a whole number of "
+                             f"grid.dx = {grid['dx']:g} m ({points:.6g} cells)")
+    if scene["study"] == "dynamic":
+        check_dynamic(scene)
+    elif scene["patch_test"] is None:
+        raise SceneError("study = patch-test needs a patch_test section")
+    if scene["study"] != "patch-test" and scene["patch_test"] is not None:
+        raise SceneError(f"patch_test is only used by study = patch-test, not {scene['study']}")
+
+
+def check_dynamic(scene):
+    if scene["time"] is None:
+        raise SceneError("study = dynamic needs a time section with dt and t_end")
+    t_end = scene["time"]["t_end"]
+    for k, t in enumerate(scene["output"]["times"]):
+        if t > t_end:
+            raise SceneError(f"output.times[{k}] = {t:g} s: must lie in [0, t_end = {t_end:g}] s")
+    dom = scene["domain"]
+    names = []
+    for k, probe in enumerate(scene["probes"]):
+        x, y = probe["at"]
+        if not (0.0 <= x <= dom["width"] and 0.0 <= y <= dom["height"]):
+            raise SceneError(f"probes[{k}].at = [{x:g}, {y:g}] m: must lie in the domain "
+                             f"[0, {dom['width']:g}] x [0, {dom['height']:g}] m")
+        if probe["name"] in names or probe["name"] == "time":
+            raise SceneError(f"probes[{k}].name = {probe['name']!r}: names must be unique "
+                             "and not 'time'")
+        names.append(probe["name"])
+    for k, result in enumerate(scene["results"]):
+        for name in result["probes"]:
+            if name not in names:
+                raise SceneError(f"results[{k}].probes: {name!r} is not a probe "
+                                 f"({', '.join(names) or 'none defined'})")
+    for k, load in enumerate(scene["loads"]):
+        if load["type"] == "traction" and load["from"] >= load["to"]:
+            raise SceneError(f"loads[{k}]: from = {load['from']:g} m must be below "
+                             f"to = {load['to']:g} m")
+
+
+def dump_scene(scene):
+    """The resolved scene as YAML text (infinite bounds written as .inf)."""
+    return yaml.safe_dump(scene, sort_keys=False, default_flow_style=None)

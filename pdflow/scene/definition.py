@@ -1,0 +1,118 @@
+"""What a scene may say: every field with its SI unit, range, choices and default.
+
+A scene is data. Sections a scene does not need are left out (``None`` once resolved) and
+the simulation built from it has nothing of them: no flow section, no flow solver.
+"""
+
+import math
+
+from pdflow.scene.schema import Choice, Flag, ListOf, Number, Section, Tagged, Text, Vector
+
+SIDES = ("left", "right", "bottom", "top")
+BOUNDARY_KINDS = ("free", "symmetry", "clamped")
+POINT_FIELDS = ("u_x", "u_y", "v_x", "v_y", "dilatation")
+FIELD_OUTPUTS = ("displacement", "velocity", "dilatation")
+
+length = Number(unit="m", low=0.0, low_open=True)
+time_instant = Number(unit="s", low=0.0)
+stress = Number(unit="Pa")
+coordinate = Number(unit="m")
+
+DOMAIN = Section({
+    "width": length,
+    "height": length,
+}, doc="the rectangle [0, width] x [0, height]; material points at its cell centres")
+
+GRID = Section({
+    "dx": length,
+    "m_r": Number(unit="-", low=1.0, high=10.0, low_open=True,
+                  doc="horizon delta = m_r dx; need not be an integer"),
+    "quadrature": Choice(("moment-fitted", "full-volume"), default="moment-fitted",
+                         doc="horizon quadrature; see peridynamics.family"),
+})
+
+MATERIAL = Section({
+    "E": Number(unit="Pa", low=0.0, low_open=True, doc="Young's modulus (drained)"),
+    "nu": Number(unit="-", low=0.0, high=0.5, high_open=True, doc="Poisson's ratio"),
+    "rho": Number(unit="kg/m^3", low=0.0, low_open=True, doc="mass density"),
+})
+
+BOUNDARIES = Section({side: Choice(BOUNDARY_KINDS, default="free") for side in SIDES},
+                     doc="solid boundary of each side, applied non-locally by ghost layers")
+
+TRACTION = Section({
+    "side": Choice(SIDES),
+    "value": Vector(2, stress, doc="traction vector (t_x, t_y) on the side, Pa"),
+    "start": Number(default=0.0, unit="s", low=0.0, doc="the load is a step at this time"),
+    "from": Number(default=-math.inf, unit="m", doc="loaded part of the side: start coordinate"),
+    "to": Number(default=math.inf, unit="m", doc="loaded part of the side: end coordinate"),
+})
+
+BODY_FORCE = Section({
+    "value": Vector(2, Number(unit="N/m^3"), doc="body force density (b_x, b_y)"),
+    "start": Number(default=0.0, unit="s", low=0.0),
+})
+
+LOADS = ListOf(Tagged({"traction": TRACTION, "body-force": BODY_FORCE}), default=[])
+
+GAUSSIAN_VELOCITY = Section({
+    "amplitude": Vector(2, Number(unit="m/s")),
+    "center": Vector(2, coordinate),
+    "width": length,
+}, optional=True, doc="v0(x) = amplitude exp(-|x - center|^2 / width^2)")
+
+INITIAL = Section({"velocity": GAUSSIAN_VELOCITY})
+
+TIME = Section({
+    "dt": Number(unit="s", low=0.0, low_open=True),
+    "t_end": Number(unit="s", low=0.0),
+}, optional=True, doc="needed by a dynamic study")
+
+OUTPUT = Section({
+    "times": ListOf(time_instant, default=[], doc="times at which fields are written"),
+    "fields": ListOf(Choice(FIELD_OUTPUTS), default=["displacement", "velocity"]),
+    "history_every": Number(default=1, unit="steps", low=1, integer=True),
+    "energy": Flag(default=False, doc="kinetic and strain energy in the history (one more "
+                                      "pass over the bonds each history step)"),
+    "check_every": Number(default=100, unit="steps", low=1, integer=True,
+                          doc="NaN/Inf and blow-up check interval"),
+    "progress_every": Number(default=2.0, unit="s of wall time", low=0.0, low_open=True),
+})
+
+PROBE = Section({
+    "name": Text(),
+    "field": Choice(POINT_FIELDS),
+    "at": Vector(2, coordinate),
+})
+
+WAVE_SPEED = Section({
+    "probes": ListOf(Text(), min_length=2, doc="two probes of a velocity component"),
+}, doc="arrival time at each probe (first crossing of half its peak); speed between them")
+
+RESULTS = ListOf(Tagged({"wave-speed": WAVE_SPEED}), default=[])
+
+PATCH_TEST = Section({
+    "strains": Section({
+        "isotropic": Vector(3, Number(unit="-"), default=[1e-4, 1e-4, 0.0]),
+        "uniaxial": Vector(3, Number(unit="-"), default=[1e-4, 0.0, 0.0]),
+        "shear": Vector(3, Number(unit="-"), default=[0.0, 0.0, 1e-4]),
+    }, doc="(eps_xx, eps_yy, eps_xy) of each homogeneous strain"),
+}, optional=True)
+
+SCENE = Section({
+    "name": Text(),
+    "description": Text(default=""),
+    "units": Choice(("SI",), default="SI"),
+    "study": Choice(("dynamic", "patch-test"), default="dynamic"),
+    "domain": DOMAIN,
+    "grid": GRID,
+    "material": MATERIAL,
+    "boundaries": BOUNDARIES,
+    "loads": LOADS,
+    "initial": INITIAL,
+    "time": TIME,
+    "output": OUTPUT,
+    "probes": ListOf(PROBE, default=[]),
+    "results": RESULTS,
+    "patch_test": PATCH_TEST,
+})

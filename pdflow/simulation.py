@@ -1,0 +1,279 @@
+"""Build a runnable simulation from a resolved scene: ``build(scene, comm)``.
+
+Building validates what can only be checked once the discretisation exists (the stable time
+step), allocates the pieces the scene needs and nothing else, and does no I/O: a scene that
+fails here leaves no output behind. ``run(outdir)`` then steps it and writes the results.
+"""
+
+import os
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from pdflow import __version__
+from pdflow.analysis import plots, wave
+from pdflow.errors import SceneError
+from pdflow.explicit import CentralDifference
+from pdflow.grid import Grid
+from pdflow.io.fields import FieldWriter
+from pdflow.io.history import History, write_summary
+from pdflow.loads import Loads
+from pdflow.peridynamics import osb
+from pdflow.peridynamics.family import make_family
+from pdflow.peridynamics.solid import Solid
+from pdflow.probes import Probes
+from pdflow.profiling import Stages
+from pdflow.scene import dump_scene
+from pdflow.stability import stable_step
+from pdflow.stepper import HealthCheck, Stepper
+
+
+def material_of(scene):
+    m = scene["material"]
+    return osb.PlaneStrainMaterial(E=m["E"], nu=m["nu"], rho=m["rho"])
+
+
+def build_solid(scene, comm):
+    """Family, grid and PD solid of a scene."""
+    g = scene["grid"]
+    family = make_family(g["dx"], g["m_r"], g["quadrature"])
+    grid = Grid.from_scene(comm, scene["domain"], g["dx"], family.ghost_width)
+    solid = Solid(grid, family, material_of(scene), scene["boundaries"])
+    return grid, family, solid
+
+
+def build(scene, comm):
+    """The runnable object for the scene's study."""
+    if scene["study"] == "patch-test":
+        return PatchTestRun(scene, comm)
+    return DynamicRun(scene, comm)
+
+
+def base_summary(scene, comm, grid, family):
+    from petsc4py import PETSc
+    return {
+        "scene": scene["name"],
+        "pdflow_version": __version__,
+        "petsc_version": ".".join(str(v) for v in PETSc.Sys.getVersion()),
+        "mpi_size": comm.size,
+        "grid": {"nx": grid.nx, "ny": grid.ny, "points": grid.points, "dx": grid.dx,
+                 "horizon": family.horizon, "neighbours": family.size,
+                 "ghost_width": grid.ghost, "quadrature": family.quadrature},
+        "parameters": scene,
+    }
+
+
+def write_scene_copy(comm, outdir, scene):
+    if comm.rank == 0:
+        with open(os.path.join(outdir, "scene.yaml"), "w", encoding="utf-8") as f:
+            f.write(dump_scene(scene))
+
+
+class DynamicRun:
+    """A solid stepped explicitly (this issue: dry, unbroken) with probes and outputs."""
+
+    def __init__(self, scene, comm):
+        self.scene, self.comm = scene, comm
+        self.grid, self.family, self.solid = build_solid(scene, comm)
+        self.material = self.solid.material
+        self.dt = scene["time"]["dt"]
+        self.bound = stable_step(self.family, self.material)
+        self.check_time_step()
+        self.stages = Stages()
+        self.loads = Loads(self.grid, self.family, scene["loads"])
+        self.model = CentralDifference(self.grid, self.solid, self.loads, self.dt, self.stages)
+        self.probes = Probes(comm, self.grid, scene["probes"])
+
+    def check_time_step(self):
+        if self.dt > self.bound.dt_critical:
+            raise SceneError(
+                f"time.dt = {self.dt:.4g} s is above the stable limit {self.bound.dt_critical:.4g}"
+                f" s (2/omega_max of the {self.bound.stiffness} lattice; the paper's delta/c' is "
+                f"{self.bound.paper_bound:.4g} s): choose dt in (0, {self.bound.dt_critical:.4g}] s")
+
+    def initial_velocity(self):
+        spec = self.scene["initial"]["velocity"]
+        if spec is None:
+            return None
+        x, y = self.grid.owned_coordinates()
+        r2 = (x - spec["center"][0]) ** 2 + (y - spec["center"][1]) ** 2
+        profile = np.exp(-r2 / spec["width"] ** 2)
+        return profile[..., None] * np.asarray(spec["amplitude"])
+
+    def health(self):
+        dom = self.scene["domain"]
+        limits = {"displacement": float(np.hypot(dom["width"], dom["height"])),
+                  "velocity": self.material.p_wave_speed}
+        return HealthCheck(self.comm, self.grid, limits)
+
+    def say(self, text):
+        if self.comm.rank == 0:
+            print(text, flush=True)
+
+    def run(self, outdir):
+        scene, comm = self.scene, self.comm
+        self.say(self.bound.describe(self.dt))
+        out = self.scene["output"]
+        stepper = Stepper(comm, self.model, scene["time"]["t_end"], out["times"],
+                          out["history_every"], out["check_every"], out["progress_every"],
+                          self.health())
+        write_scene_copy(comm, outdir, scene)
+        sink = OutputSink(self, outdir)
+        wall = time.perf_counter()
+        status = "unstable"
+        try:
+            steps = stepper.run(sink, self.initial_velocity())
+            status = "done"
+        finally:
+            wall = time.perf_counter() - wall
+            sink.close()
+            summary = self.summary(sink, stepper, wall, status)
+            write_summary(comm, os.path.join(outdir, "summary.json"), summary)
+        if comm.rank == 0:
+            self.plot(outdir, sink.history)
+        self.say(f"{steps} steps in {wall:.2f} s; results in {outdir}")
+        return summary
+
+    def summary(self, sink, stepper, wall, status):
+        summary = base_summary(self.scene, self.comm, self.grid, self.family)
+        summary.update({
+            "status": status,
+            "steps": self.model.step_index,
+            "time_reached": self.model.t,
+            "dt": self.dt,
+            "stable_step": {"dt_critical": self.bound.dt_critical,
+                            "paper_delta_over_c": self.bound.paper_bound,
+                            "stiffness": self.bound.stiffness,
+                            "dt_over_dt_critical": self.dt / self.bound.dt_critical},
+            "wall_time": wall,
+            "time_per_stage": self.stages.slowest_rank_totals(self.comm),
+            "results": self.results(sink.history) if status == "done" else {},
+        })
+        return summary
+
+    def results(self, history):
+        results = {}
+        times = history.column("time")
+        probe_at = {p["name"]: p["at"] for p in self.scene["probes"]}
+        for spec in self.scene["results"]:
+            if spec["type"] == "wave-speed":
+                near, far = spec["probes"][:2]
+                distance = float(np.hypot(*(np.subtract(probe_at[far], probe_at[near]))))
+                c, t_near, t_far = wave.wave_speed(times, history.column(near),
+                                                   history.column(far), distance)
+                expected = self.material.p_wave_speed
+                results["wave_speed"] = {"measured": c, "expected": expected,
+                                         "relative_error": c / expected - 1.0,
+                                         "arrival_times": {near: t_near, far: t_far}}
+        if self.scene["output"]["energy"]:
+            total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
+            scale = np.abs(total).max()
+            results["energy"] = {"initial": total[0], "final": total[-1],
+                                 "max_relative_drift": float(np.abs(total - total[0]).max()
+                                                             / scale) if scale else 0.0}
+        return results
+
+    def plot(self, outdir, history):
+        probes = self.scene["probes"]
+        times = history.column("time")
+        if probes:
+            series = {p["name"]: history.column(p["name"]) for p in probes}
+            plots.plot_probes(os.path.join(outdir, "probes.png"), times, probes, series,
+                              f"{self.scene['name']}: probes")
+        if self.scene["output"]["energy"]:
+            plots.plot_energy(os.path.join(outdir, "energy.png"), times,
+                              history.column("kinetic_energy"), history.column("strain_energy"))
+
+
+class OutputSink:
+    """What an observation does: a history row (probes, energies) and field output."""
+
+    def __init__(self, run, outdir):
+        self.run = run
+        comm, grid = run.comm, run.grid
+        columns = list(run.probes.names)
+        self.energy = run.scene["output"]["energy"]
+        if self.energy:
+            columns += ["kinetic_energy", "strain_energy"]
+        self.history = History(comm, os.path.join(outdir, "history.csv"), columns)
+        self.field_names = run.scene["output"]["fields"]
+        self.writer = None
+        if run.scene["output"]["times"]:
+            self.writer = FieldWriter(comm, os.path.join(outdir, "fields.h5"), grid.nx,
+                                      grid.ny, grid.dx, (0.0, 0.0), grid.ownership)
+
+    def observe(self, snapshot, kinds):
+        run = self.run
+        fields = snapshot.fields()
+        if "history" in kinds:
+            with run.stages("History"):
+                values = list(run.probes.sample(fields))
+                if self.energy:
+                    local = np.array(snapshot.local_energies())
+                    values += list(run.comm.allreduce(local))
+                self.history.record(snapshot.t, values)
+        if "fields" in kinds and self.writer is not None:
+            with run.stages("Output"):
+                self.writer.write(snapshot.t, {name: fields[name] for name in self.field_names})
+
+    def close(self):
+        self.history.close()
+        if self.writer is not None:
+            self.writer.close()
+
+
+class PatchTestRun:
+    """Homogeneous strains imposed on the grid: dilatation and energy density at interior
+    points against tr(eps) and the classical plane-strain energy density."""
+
+    def __init__(self, scene, comm):
+        self.scene, self.comm = scene, comm
+        self.grid, self.family, self.solid = build_solid(scene, comm)
+
+    def interior_mask(self):
+        """Owned points whose whole family lies inside the body."""
+        x, y = self.grid.owned_coordinates()
+        d = self.family.horizon
+        dom = self.scene["domain"]
+        return (x > d) & (x < dom["width"] - d) & (y > d) & (y < dom["height"] - d)
+
+    def evaluate(self, strain):
+        exx, eyy, exy = strain
+        grid, solid = self.grid, self.solid
+        u = grid.da_vector.createGlobalVec()
+        x, y = grid.owned_coordinates()
+        view = grid.vector_array(u)
+        view[..., 0] = exx * x + exy * y
+        view[..., 1] = exy * x + eyy * y
+        theta = solid.dilatation(solid.ghosted_displacement(u))
+        W = solid.strain_energy_density(u)
+        u.destroy()
+        mask = self.interior_mask()
+        trace = exx + eyy
+        W_exact = osb.classical_energy_density(solid.material, exx, eyy, exy)
+        theta_scale = abs(trace) if trace != 0.0 else max(abs(exx), abs(eyy), abs(exy))
+        theta_err = np.abs(theta[mask] - trace).max(initial=0.0) / theta_scale
+        W_err = np.abs(W[mask] / W_exact - 1.0).max(initial=0.0)
+        return {"strain": list(strain),
+                "dilatation_exact": trace,
+                "energy_density_exact": W_exact,
+                "dilatation_max_relative_error": self.comm.allreduce(theta_err, op=MPI.MAX),
+                "energy_density_max_relative_error": self.comm.allreduce(W_err, op=MPI.MAX),
+                "interior_points": self.comm.allreduce(int(mask.sum()))}
+
+    def run(self, outdir):
+        wall = time.perf_counter()
+        write_scene_copy(self.comm, outdir, self.scene)
+        results = {name: self.evaluate(strain)
+                   for name, strain in self.scene["patch_test"]["strains"].items()}
+        summary = base_summary(self.scene, self.comm, self.grid, self.family)
+        summary.update({"status": "done", "steps": 0, "wall_time": time.perf_counter() - wall,
+                        "results": {"patch_test": results}})
+        write_summary(self.comm, os.path.join(outdir, "summary.json"), summary)
+        if self.comm.rank == 0:
+            for name, r in results.items():
+                print(f"{name:>10s}: dilatation error {r['dilatation_max_relative_error']:.2e}, "
+                      f"energy density error {r['energy_density_max_relative_error']:.2e} "
+                      f"({r['interior_points']} interior points)")
+        return summary

@@ -1,0 +1,37 @@
+"""Shared test helpers. MPI tests run ``python -m pdflow`` under mpirun in a subprocess, so
+an abort cannot hang pytest, and compare with the serial run (after pySDC's practice)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import petsc4py
+
+petsc4py.init([])
+
+import pytest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def mpi_env():
+    env = dict(os.environ)
+    env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+    return env
+
+
+def run_pdflow(args, ranks=None, timeout=600, cwd=None):
+    """Run ``python -m pdflow ARGS`` (under ``mpirun -n ranks`` if given); CompletedProcess."""
+    command = [sys.executable, "-m", "pdflow", *map(str, args)]
+    if ranks is not None:
+        command = ["mpirun", "--oversubscribe", "-n", str(ranks), *command]
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout,
+                          env=mpi_env(), cwd=cwd or ROOT)
+
+
+@pytest.fixture
+def pdflow():
+    return run_pdflow

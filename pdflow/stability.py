@@ -53,20 +53,79 @@ def linearised_symbol(family, bulk, shear, wavevectors):
     return -force
 
 
-def lattice_omega_max(family, material, extra_bulk=0.0, samples=48):
-    """Highest frequency of the interior lattice over the Brillouin zone [0, pi/dx]^2."""
-    k = np.linspace(0.0, np.pi / family.dx, samples)
+def brillouin_zone(dx, samples=48):
+    """Wavevectors on [0, pi/dx]^2 (the symbols are even in each component)."""
+    k = np.linspace(0.0, np.pi / dx, samples)
     kx, ky = np.meshgrid(k, k)
-    wavevectors = np.column_stack([kx.ravel(), ky.ravel()])
-    symbol = linearised_symbol(family, material.bulk + extra_bulk, material.shear, wavevectors)
-    hermitian = 0.5 * (symbol + np.conj(np.swapaxes(symbol, 1, 2)))
-    lam = np.linalg.eigvalsh(hermitian).max()
-    return float(np.sqrt(lam / material.rho))
+    return np.column_stack([kx.ravel(), ky.ravel()])
 
 
-def stable_step(family, material, extra_bulk=0.0, stiffness="drained"):
-    """The bound of the lattice and the paper's delta/c' for the given stiffness."""
-    omega = lattice_omega_max(family, material, extra_bulk)
-    c = float(np.sqrt((material.constrained_modulus + extra_bulk) / material.rho))
+def q1_storage_symbol(wavevectors, dx, storage):
+    """S(k) of the assembled Q1 storage matrix: s dx^2 (2 + cos a)(2 + cos b) / 9."""
+    a, b = (wavevectors * dx).T
+    return storage * dx * dx * (2.0 + np.cos(a)) * (2.0 + np.cos(b)) / 9.0
+
+
+def q1_divergence_symbol(wavevectors, dx, alpha):
+    """Q^T(k) (S, 2): the Q1 coupling row integral alpha N_p div u, per displacement component."""
+    a, b = (wavevectors * dx).T
+    qx = 1j * alpha * np.sin(a) * dx * (2.0 + np.cos(b)) / 3.0
+    qy = 1j * alpha * np.sin(b) * dx * (2.0 + np.cos(a)) / 3.0
+    return np.column_stack([qx, qy])
+
+
+def pd_pressure_symbol(family, alpha, wavevectors):
+    """Force density per unit pressure of the PD pressure term (Eq. 2.14), (S, 2)."""
+    V, m = family.point_volume, family.weighted_volume_full()
+    xi = family.offsets * family.dx
+    n = xi / family.lengths[:, None]
+    phase = np.exp(1j * wavevectors @ xi.T)
+    w = family.factors * V * family.lengths
+    return -(2.0 * alpha / m) * ((w[None, :, None] * phase[..., None]) * n[None]).sum(1)
+
+
+def undrained_coupling_symbol(family, wavevectors, alpha, storage, coupling):
+    """Extra stiffness of the staggered step when the pore pressure follows the volume change
+    without time to drain: p = -S^-1 Q^T u, fed back through the momentum row's coupling
+    (the FE Q, or the PD pressure term)."""
+    dx = family.dx
+    q = q1_divergence_symbol(wavevectors, dx, alpha)
+    s = q1_storage_symbol(wavevectors, dx, storage)
+    if coupling == "fe":
+        momentum = np.conj(q) / (dx * dx)
+    else:
+        momentum = pd_pressure_symbol(family, alpha, wavevectors)
+    return momentum[:, :, None] * q[:, None, :] / s[:, None, None]
+
+
+def omega_max_of(symbol, rho):
+    """Largest frequency of a (possibly non-Hermitian) symbol: sqrt(max Re eig / rho)."""
+    lam = np.linalg.eigvals(symbol).real.max()
+    return float(np.sqrt(max(lam, 0.0) / rho))
+
+
+def lattice_omega_max(family, material, samples=48):
+    """Highest frequency of the interior dry lattice over the Brillouin zone."""
+    k = brillouin_zone(family.dx, samples)
+    symbol = linearised_symbol(family, material.bulk, material.shear, k)
+    return omega_max_of(symbol, material.rho)
+
+
+def stable_step(family, material):
+    """The bound of the dry (drained) lattice and the paper's delta/c'."""
+    omega = lattice_omega_max(family, material)
+    c = material.p_wave_speed
     return StableStep(dt_critical=2.0 / omega, omega_max=omega,
-                      paper_bound=family.horizon / c, wave_speed=c, stiffness=stiffness)
+                      paper_bound=family.horizon / c, wave_speed=c, stiffness="drained")
+
+
+def undrained_stable_step(family, material, alpha, storage, coupling, samples=48):
+    """The bound of the saturated lattice: PD stiffness plus the undrained coupling."""
+    k = brillouin_zone(family.dx, samples)
+    symbol = linearised_symbol(family, material.bulk, material.shear, k)
+    symbol = symbol + undrained_coupling_symbol(family, k, alpha, storage, coupling)
+    omega = omega_max_of(symbol, material.rho)
+    c = float(np.sqrt((material.constrained_modulus + alpha ** 2 / storage) / material.rho))
+    return StableStep(dt_critical=2.0 / omega, omega_max=omega,
+                      paper_bound=family.horizon / c, wave_speed=c,
+                      stiffness=f"undrained ({coupling} coupling)")

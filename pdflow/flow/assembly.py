@@ -1,0 +1,264 @@
+"""Global flow matrices S, H and Q^T on the flow DMDA, and the flow loads.
+
+The flow nodes are the material points at the cell centres of the regular grid: node (i, j)
+sits at (x0 + (i + 1/2) dx, y0 + (j + 1/2) dx).  Q1 element (i, j) joins the nodes (i, j),
+(i+1, j), (i+1, j+1), (i, j+1) and belongs to the rank that owns node (i, j), so every
+element is assembled exactly once and its other nodes lie in that rank's ghost layer (BOX
+stencil, width >= 1).  Per-element coefficients are numpy arrays of shape
+``FlowMatrices.element_shape`` indexed [j - j0, i - i0] for the owned elements (i, j), as
+every pdflow array (row y, column x; x fastest in memory, PETSc's order).
+
+Matrices (Eqs. 3.1.1-3.1.4; Q^T of Eq. 3.1.2):
+  S  = sum_e s_e integral N_p^T N_p,               rows and columns on da_p
+  H  = sum_e (k_e/mu_w) integral grad N_p^T grad N_p, rows and columns on da_p
+  Qt = sum_e alpha_e (integral (L N_u)^T m N_p)^T,   rows on da_p, columns on da_u
+The nonzero pattern is that of the Q1 stencil, preallocated exactly and frozen after the
+first assembly, so that coefficient changes are pure value updates.
+"""
+
+import numpy as np
+from petsc4py import PETSc
+
+from . import q1
+
+# Element corners, counter-clockwise from the lower-left node: the order of q1.NODES.
+CORNERS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
+
+SIDES = ("left", "right", "bottom", "top")
+
+
+def owned_element_ranges(da):
+    """((i0, i1), (j0, j1)): the elements whose lower-left node this rank owns."""
+    (xs, xe), (ys, ye) = da.getRanges()
+    nx, ny = da.getSizes()
+    return (xs, min(xe, nx - 1)), (ys, min(ye, ny - 1))
+
+
+def global_indices(da, i, j, component=0):
+    """PETSc global indices of grid nodes (i, j) in this rank's ghosted patch."""
+    (gxs, gxe), (gys, _) = da.getGhostRanges()
+    dof = da.getDof()
+    local = ((np.asarray(i) - gxs) + (np.asarray(j) - gys) * (gxe - gxs)) * dof + component
+    return da.getLGMap().apply(local.astype(PETSc.IntType).ravel()).reshape(local.shape)
+
+
+def owned_nodes(da):
+    """Grid indices (I, J) of the owned nodes, arrays indexed [j - ys, i - xs]."""
+    (xs, xe), (ys, ye) = da.getRanges()
+    return np.meshgrid(np.arange(xs, xe), np.arange(ys, ye))
+
+
+def _side(da, side):
+    """(axis normal to the side, grid index of the side's nodes along that axis)."""
+    if side not in SIDES:
+        raise ValueError(f"side must be one of {SIDES}, not {side!r}")
+    nx, ny = da.getSizes()
+    return {"left": (0, 0), "right": (0, nx - 1), "bottom": (1, 0), "top": (1, ny - 1)}[side]
+
+
+def side_nodes(da, side):
+    """Global indices of the owned nodes on one side of the node grid."""
+    axis, index = _side(da, side)
+    nodes = owned_nodes(da)
+    on_side = nodes[axis] == index
+    return global_indices(da, nodes[0][on_side], nodes[1][on_side])
+
+
+def _q1_preallocation(da):
+    """Diagonal- and off-diagonal-block nonzeros per owned row of a Q1 matrix: a node
+    couples to each of its (up to) nine neighbours in the 3 x 3 box around it."""
+    (xs, xe), (ys, ye) = da.getRanges()
+    nx, ny = da.getSizes()
+    i, j = owned_nodes(da)
+    d_nnz = np.zeros(i.shape, dtype=PETSc.IntType)
+    o_nnz = np.zeros(i.shape, dtype=PETSc.IntType)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            ii, jj = i + di, j + dj
+            inside = (ii >= 0) & (ii < nx) & (jj >= 0) & (jj < ny)
+            owned = (ii >= xs) & (ii < xe) & (jj >= ys) & (jj < ye)
+            d_nnz += owned
+            o_nnz += inside & ~owned
+    # [j, i] arrays ravel with x fastest, as PETSc numbers a rank's nodes.
+    return d_nnz.ravel(), o_nnz.ravel()
+
+
+def _q1_matrix(da_p, column_dof):
+    """AIJ matrix, rows on the nodes of da_p, ``column_dof`` columns per node (1 for p,
+    2 for u: the two DMDAs share ownership ranges, so the column layout is that of da_u's
+    global vectors), with the Q1 pattern preallocated exactly."""
+    d_nnz, o_nnz = _q1_preallocation(da_p)
+    n_local, (nx, ny) = d_nnz.size, da_p.getSizes()
+    mat = PETSc.Mat().createAIJ(
+        size=((n_local, nx * ny), (column_dof * n_local, column_dof * nx * ny)),
+        nnz=(column_dof * d_nnz, column_dof * o_nnz),
+        comm=da_p.getComm(),
+    )
+    mat.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+    return mat
+
+
+class FlowMatrices:
+    """S, H and Qt = Q^T of Eq. (3.1.1), assembled from per-element coefficients.
+
+    storage   s_e         [1/Pa]            S  = sum_e s_e int N_p^T N_p            (3.1.4)
+    mobility  k_e / mu_w  [m^2/(Pa s)]      H  = sum_e (k_e/mu_w) int grad N_p^T grad N_p (3.1.3)
+    biot      alpha_e     [-]               Qt = sum_e alpha_e (int (L N_u)^T m N_p)^T (3.1.2)
+
+    Each coefficient is a scalar or an array of ``element_shape`` over the owned elements.
+
+    Coefficient changes (damage turning reservoir into transition or fracture elements,
+    Eqs. 2.2.6-2.2.8) go through ``update``: for the changed elements only, (new - old) K_e
+    is added into the frozen pattern (ADD_VALUES, no new nonzeros, no mallocs), and the
+    stored coefficients are replaced.  Rounding drift after many updates is of order
+    (number of updates) x eps x |K_e|; ``assemble`` rebuilds everything from the stored
+    coefficients.  ``revision`` increases whenever the matrices change, so that a solver
+    knows to rebuild its system matrix.
+    """
+
+    def __init__(self, da_p, da_u, dx, storage, mobility, biot):
+        if da_p.getSizes() != da_u.getSizes() or da_p.getRanges() != da_u.getRanges():
+            raise ValueError("da_p and da_u need the same sizes and ownership ranges")
+        self.da_p, self.da_u, self.dx = da_p, da_u, float(dx)
+        self.element_ranges = owned_element_ranges(da_p)
+        (i0, i1), (j0, j1) = self.element_ranges
+        self.element_shape = (j1 - j0, i1 - i0)
+        self.S = _q1_matrix(da_p, 1)
+        self.H = _q1_matrix(da_p, 1)
+        self.Qt = _q1_matrix(da_p, 2)
+        rows, cols_u = self._element_dofs()
+        # coefficient name -> (matrix, its element matrix flattened, element rows, columns)
+        self._terms = {
+            "storage": (self.S, q1.storage_matrix(self.dx).ravel(), rows, rows),
+            "mobility": (self.H, q1.permeability_matrix(self.dx).ravel(), rows, rows),
+            "biot": (self.Qt, q1.coupling_matrix(self.dx).T.ravel(), rows, cols_u),
+        }
+        self.storage = self._coefficient(storage)
+        self.mobility = self._coefficient(mobility)
+        self.biot = self._coefficient(biot)
+        self.revision = 0
+        self.assemble()
+        for mat, *_ in self._terms.values():
+            # From now on a coefficient change may only change values.
+            mat.setOption(PETSc.Mat.Option.NEW_NONZERO_LOCATION_ERR, True)
+
+    def element_grid(self):
+        """Grid indices (I, J) of the owned elements, arrays of ``element_shape``; the
+        centre of element (i, j) is at (x0 + (i + 1) dx, y0 + (j + 1) dx)."""
+        (i0, i1), (j0, j1) = self.element_ranges
+        return np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
+
+    def _element_dofs(self):
+        """Global rows (p, n_elements x 4) and u columns (n_elements x 8, ordered
+        ux0, uy0, ux1, uy1, ...) of the owned elements."""
+        i, j = self.element_grid()
+        ci = i.reshape(-1, 1) + CORNERS[:, 0]
+        cj = j.reshape(-1, 1) + CORNERS[:, 1]
+        rows = global_indices(self.da_p, ci, cj)
+        cols = np.stack([global_indices(self.da_u, ci, cj, c) for c in (0, 1)], axis=-1)
+        return rows, cols.reshape(-1, 8)
+
+    def _coefficient(self, value):
+        return np.array(np.broadcast_to(np.asarray(value, dtype=float), self.element_shape))
+
+    def _add(self, name, elements, factors):
+        """ADD factor_e * K_e of the selected elements (a flat boolean mask) to a matrix."""
+        mat, k_e, rows, cols = self._terms[name]
+        if not elements.any():
+            return  # setValuesRCV divides by the number of blocks
+        mat.setValuesRCV(rows[elements], cols[elements], np.outer(factors, k_e),
+                         addv=PETSc.InsertMode.ADD_VALUES)
+
+    def assemble(self):
+        """Build S, H and Qt from scratch out of the stored coefficients (collective)."""
+        every = np.ones(self.element_shape[0] * self.element_shape[1], dtype=bool)
+        for name, (mat, *_) in self._terms.items():
+            mat.zeroEntries()
+            self._add(name, every, getattr(self, name).ravel())
+            mat.assemble()
+        self.revision += 1
+
+    def update(self, changed, storage=None, mobility=None, biot=None):
+        """Change the coefficients of the elements marked in ``changed`` (a boolean array
+        of ``element_shape``) to the given arrays' values there (None: keep), by adding
+        (new - old) K_e of those elements only.  Collective; returns the number of changed
+        elements over all ranks (0: nothing was done)."""
+        changed = np.asarray(changed, dtype=bool)
+        if changed.shape != self.element_shape:
+            raise ValueError(f"changed has shape {changed.shape}, not {self.element_shape}")
+        n_changed = self.da_p.getComm().tompi4py().allreduce(int(changed.sum()))
+        if n_changed == 0:
+            return 0
+        for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot)):
+            if value is None:
+                continue
+            old, new = getattr(self, name), self._coefficient(value)
+            self._add(name, changed.ravel(), new[changed] - old[changed])
+            old[changed] = new[changed]
+        # Every rank assembles every matrix: assembly is collective, and a rank's changed
+        # elements add to rows that other ranks own.
+        for mat, *_ in self._terms.values():
+            mat.assemble()
+        self.revision += 1
+        return n_changed
+
+    def destroy(self):
+        for mat, *_ in self._terms.values():
+            mat.destroy()
+
+
+def add_side_flux(q, da, dx, side, flux):
+    """Add the consistent nodal loads, integral of N q_n ds, of an inflow normal flux q_n
+    [m/s] (volume per unit area and time, positive into the domain) on one side of the node
+    grid to the nodal source vector q [m^2/s, i.e. m^3/s per unit thickness].
+
+    ``flux`` is a scalar or one value per element edge of the side, in the order of
+    increasing coordinate along it.  This is the boundary term of the weak form of Eq.
+    (2.2.1) that enters q^w of Eq. (3.1.1).  Collective.
+    """
+    axis, index = _side(da, side)
+    along = 1 - axis
+    ranges = da.getRanges()
+    n_along = da.getSizes()[along]
+    # the edge from node k to k + 1 along the side belongs to the owner of node k
+    edges = np.arange(ranges[along][0], min(ranges[along][1], n_along - 1))
+    if ranges[axis][0] <= index < ranges[axis][1] and edges.size:
+        flux_e = np.broadcast_to(np.asarray(flux, dtype=float), (n_along - 1,))[edges]
+        loads = np.outer(flux_e, q1.edge_load_vector(dx))
+        nodes = [None, None]
+        nodes[along] = np.stack([edges, edges + 1], axis=1)
+        nodes[axis] = np.full_like(nodes[along], index)
+        q.setValues(global_indices(da, *nodes).ravel(), loads.ravel(),
+                    addv=PETSc.InsertMode.ADD_VALUES)
+    q.assemble()
+
+
+def add_point_source(q, da, dx, origin, point, rate, distribution="nearest"):
+    """Add a point source of volume rate ``rate`` [m^2/s, i.e. m^3/s per unit thickness]
+    at ``point`` to the nodal source vector q: integral of N rate delta(x - point).
+
+    distribution "nearest" puts it all on the node nearest to the point; "bilinear" gives
+    node a of the element containing the point rate * N_a(point).  The Q1 elements span
+    node to node, half a cell inside the material's edge, so a point outside the node
+    domain (a source on the symmetry line, say) is moved onto its boundary.  Collective.
+    """
+    nx, ny = da.getSizes()
+    upper = np.array([nx - 1, ny - 1])
+    # position in node-grid units: node (i, j) sits at (i, j)
+    s = (np.asarray(point, dtype=float) - np.asarray(origin, dtype=float)) / dx - 0.5
+    if distribution == "nearest":
+        nodes = np.clip(np.floor(s + 0.5).astype(int), 0, upper)[None, :]
+        weights = np.ones(1)
+    elif distribution == "bilinear":
+        s = np.clip(s, 0.0, upper)
+        element = np.minimum(np.floor(s).astype(int), upper - 1)
+        xi, eta = 2.0 * (s - element) - 1.0
+        nodes = element + CORNERS
+        weights = q1.shape_functions(xi, eta)
+    else:
+        raise ValueError(f"distribution must be 'nearest' or 'bilinear', not {distribution!r}")
+    (xs, xe), (ys, ye) = da.getRanges()
+    if xs <= nodes[0, 0] < xe and ys <= nodes[0, 1] < ye:
+        q.setValues(global_indices(da, nodes[:, 0], nodes[:, 1]), rate * weights,
+                    addv=PETSc.InsertMode.ADD_VALUES)
+    q.assemble()

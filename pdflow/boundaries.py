@@ -34,11 +34,15 @@ def fill_frame(array, grid, kinds, signs_x=None, signs_y=None):
     """Fill the outer ghost frame of a local array in place.
 
     ``signs_x``/``signs_y`` map a boundary kind to per-component mirror signs for vector
-    arrays; None mirrors a scalar even. Free sides get zero. The x sides are filled on the
-    owned rows first, then the y sides over the whole width, so corners compose both rules.
+    arrays; None mirrors a scalar even. Free sides get zero. The x sides are filled first on
+    every row that holds body data (owned rows and the ghost rows of neighbouring ranks,
+    whose outer-x points no neighbour provides), then the y sides over the whole width, so
+    the corners compose both rules.
     """
     g = grid.ghost
-    rows = grid.owned[0]
+    first = g if grid.touches["bottom"] else 0
+    last = g + grid.ny_local if grid.touches["top"] else grid.ny_local + 2 * g
+    rows = slice(first, last)
     for side in ("left", "right"):
         if grid.touches[side]:
             ghost, source = side_slices(side, g, grid.nx_local)

@@ -89,16 +89,18 @@ def test_free_vibration_conserves_energy_over_ten_thousand_steps(pdflow, tmp_pat
     assert strain.max() > 0.2 * energy["initial"]      # energy really moved between forms
 
 
-def test_same_displacement_on_1_2_and_3_ranks(pdflow, tmp_path):
-    """Mixed sides (clamped, free, symmetry), a non-integer m_r and a load: the fields of
-    -n 1, -n 2 and an oversubscribed -n 3 agree to 1e-12 relative."""
+@pytest.mark.parametrize("scene, index", [("strip-small.yaml", 2), ("strip-tall.yaml", 0)])
+def test_same_displacement_on_1_2_and_3_ranks(pdflow, tmp_path, scene, index):
+    """Mixed sides (clamped, free, symmetry), a non-integer m_r and loads, on a wide strip
+    (split in x) and a tall one (split in y, so mirror sides meet rank boundaries): the
+    fields of -n 1, -n 2 and an oversubscribed -n 3 agree to 1e-12 relative."""
     fields = {}
     for ranks in (1, 2, 3):
         outdir = tmp_path / f"n{ranks}"
-        result = pdflow(["run", SCENES / "strip-small.yaml", "-o", outdir], ranks=ranks)
+        result = pdflow(["run", SCENES / scene, "-o", outdir], ranks=ranks)
         assert result.returncode == 0, result.stderr
         assert summary_of(outdir)["mpi_size"] == ranks
-        fields[ranks] = [read_field(outdir / "fields.h5", name, 2)
+        fields[ranks] = [read_field(outdir / "fields.h5", name, index)
                          for name in ("displacement", "velocity")]
     for name, reference in zip(("displacement", "velocity"), fields[1]):
         assert np.abs(reference).max() > 1e-6, name

@@ -28,10 +28,17 @@ class CentralDifference:
         """Owned displacement as a [j, i, c] view (writable: it is the Vec's array)."""
         return self.grid.vector_array(self.u)
 
+    def internal_force(self):
+        """Force density of the solid on itself at u^n (what a coupled model extends)."""
+        return self.solid.force(self.u)
+
     def acceleration(self):
         with self.stages("PD force"):
-            f = self.solid.force(self.u)
+            f = self.internal_force()
         return (f + self.loads.body_force(self.t)) / self.rho
+
+    def snapshot(self, v_minus, v_plus):
+        return Snapshot(self, v_minus, v_plus)
 
     def start(self, initial_velocity=None):
         """Set v^{-1/2} from v^0 so that v^{1/2} = v^0 + dt/2 a^0."""
@@ -44,7 +51,7 @@ class CentralDifference:
         v_minus = self.v_half
         self.v_half = v_minus + self.dt * a
         if observe is not None:
-            observe(Snapshot(self, v_minus, self.v_half))
+            observe(self.snapshot(v_minus, self.v_half))
         with self.stages("Update"):
             self.displacement()[...] += self.dt * self.v_half
         self.step_index += 1
@@ -53,7 +60,7 @@ class CentralDifference:
     def observe_now(self, observe):
         """Show the state at the current t_n without advancing (one force evaluation)."""
         v_plus = self.v_half + self.dt * self.acceleration()
-        observe(Snapshot(self, self.v_half, v_plus))
+        observe(self.snapshot(self.v_half, v_plus))
 
     def destroy(self):
         self.u.destroy()

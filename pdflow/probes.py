@@ -9,7 +9,7 @@ from mpi4py import MPI
 
 FIELD_COMPONENT = {"u_x": ("displacement", 0), "u_y": ("displacement", 1),
                    "v_x": ("velocity", 0), "v_y": ("velocity", 1),
-                   "dilatation": ("dilatation", None)}
+                   "dilatation": ("dilatation", None), "pressure": ("pressure", None)}
 
 
 class Probes:

@@ -12,9 +12,12 @@ import numpy as np
 from mpi4py import MPI
 
 from pdflow import __version__
-from pdflow.analysis import plots, wave
+from pdflow.analysis import consolidation, plots, wave
+from pdflow.coupling import StaggeredPoroelastic
 from pdflow.errors import SceneError
 from pdflow.explicit import CentralDifference
+from pdflow.flow.problem import FlowProblem
+from pdflow.flow.properties import poro_properties
 from pdflow.grid import Grid
 from pdflow.io.fields import FieldWriter
 from pdflow.io.history import History, write_summary
@@ -25,7 +28,7 @@ from pdflow.peridynamics.solid import Solid
 from pdflow.probes import Probes
 from pdflow.profiling import Stages
 from pdflow.scene import dump_scene
-from pdflow.stability import stable_step
+from pdflow.stability import stable_step, undrained_stable_step
 from pdflow.stepper import HealthCheck, Stepper
 
 
@@ -71,19 +74,36 @@ def write_scene_copy(comm, outdir, scene):
 
 
 class DynamicRun:
-    """A solid stepped explicitly (this issue: dry, unbroken) with probes and outputs."""
+    """A solid stepped explicitly, dry or saturated (staggered with the flow), with probes
+    and outputs. A dry scene builds no flow problem at all."""
 
     def __init__(self, scene, comm):
         self.scene, self.comm = scene, comm
         self.grid, self.family, self.solid = build_solid(scene, comm)
         self.material = self.solid.material
         self.dt = scene["time"]["dt"]
-        self.bound = stable_step(self.family, self.material)
+        self.poro = poro_properties(scene["flow"]) if scene["flow"] else None
+        self.bound = self.stable_step()
         self.check_time_step()
         self.stages = Stages()
         self.loads = Loads(self.grid, self.family, scene["loads"])
-        self.model = CentralDifference(self.grid, self.solid, self.loads, self.dt, self.stages)
+        if self.poro is None:
+            self.model = CentralDifference(self.grid, self.solid, self.loads, self.dt,
+                                           self.stages)
+        else:
+            self.flow = FlowProblem(self.grid, self.poro, scene["flow"], scene["boundaries"],
+                                    self.dt)
+            self.model = StaggeredPoroelastic(self.grid, self.solid, self.loads, self.dt,
+                                              self.stages, self.flow)
         self.probes = Probes(comm, self.grid, scene["probes"])
+        self.exact_curves = None
+
+    def stable_step(self):
+        """The bound for the stiffness the explicit step faces: undrained if saturated."""
+        if self.poro is None:
+            return stable_step(self.family, self.material)
+        return undrained_stable_step(self.family, self.material, self.poro.biot,
+                                     self.poro.storage, self.poro.coupling)
 
     def check_time_step(self):
         if self.dt > self.bound.dt_critical:
@@ -166,6 +186,8 @@ class DynamicRun:
                 results["wave_speed"] = {"measured": c, "expected": expected,
                                          "relative_error": c / expected - 1.0,
                                          "arrival_times": {near: t_near, far: t_far}}
+            elif spec["type"] == "consolidation-error":
+                results["error"] = self.consolidation_errors(spec, history)
         if self.scene["output"]["energy"]:
             total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
             scale = np.abs(total).max()
@@ -174,6 +196,43 @@ class DynamicRun:
                                                              / scale) if scale else 0.0}
         return results
 
+    def exact_column(self):
+        """The u-p column of the scene's parameters (a dry scene: alpha = 0)."""
+        top = next(load for load in self.scene["loads"] if load["side"] == "top")
+        poro = self.poro
+        alpha, S, mobility = (0.0, 1.0, 0.0) if poro is None else \
+            (poro.biot, poro.storage, poro.mobility)
+        return consolidation.Column(L=self.scene["domain"]["height"],
+                                    E_c=self.material.constrained_modulus, alpha=alpha, S=S,
+                                    rho=self.material.rho, mobility=mobility,
+                                    P_s=-top["value"][1])
+
+    def probe_height(self, name):
+        """y of the material point a probe reads (the exact solution is taken there)."""
+        y = next(p["at"][1] for p in self.scene["probes"] if p["name"] == name)
+        j = min(max(int(np.floor(y / self.grid.dx)), 0), self.grid.ny - 1)
+        return (j + 0.5) * self.grid.dx
+
+    def consolidation_errors(self, spec, history):
+        """Relative L2 and max errors of u_top and p_bottom over the run (t > 0), keeping
+        the exact curves for the figure."""
+        column = self.exact_column()
+        times = np.asarray(history.column("time"))
+        later = times > 0.0
+        self.exact_curves = (times[later], {})
+        errors = {}
+        for key, name, solution in (("u_top", spec["displacement_probe"], column.u),
+                                    ("p_bottom", spec["pressure_probe"], column.p)):
+            height = self.probe_height(name)
+            reference = solution(height, times[later], method=spec["inversion"])
+            self.exact_curves[1][name] = reference
+            difference = np.asarray(history.column(name))[later] - reference
+            errors[key] = {
+                "rel_l2": float(np.linalg.norm(difference) / np.linalg.norm(reference)),
+                "rel_max": float(np.abs(difference).max() / np.abs(reference).max()),
+                "probe": name, "height": height}
+        return errors
+
     def plot(self, outdir, history):
         probes = self.scene["probes"]
         times = history.column("time")
@@ -181,6 +240,11 @@ class DynamicRun:
             series = {p["name"]: history.column(p["name"]) for p in probes}
             plots.plot_probes(os.path.join(outdir, "probes.png"), times, probes, series,
                               f"{self.scene['name']}: probes")
+        if self.exact_curves is not None:
+            exact_times, exact = self.exact_curves
+            plots.plot_against_exact(os.path.join(outdir, "consolidation.png"), times,
+                                     {name: history.column(name) for name in exact},
+                                     exact_times, exact, self.scene["name"])
         if self.scene["output"]["energy"]:
             plots.plot_energy(os.path.join(outdir, "energy.png"), times,
                               history.column("kinetic_energy"), history.column("strain_energy"))

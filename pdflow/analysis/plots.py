@@ -5,7 +5,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 
-PROBE_UNITS = {"u_x": "m", "u_y": "m", "v_x": "m/s", "v_y": "m/s", "dilatation": "-"}
+PROBE_UNITS = {"u_x": "m", "u_y": "m", "v_x": "m/s", "v_y": "m/s", "dilatation": "-",
+               "pressure": "Pa"}
 
 
 def plot_probes(path, times, probes, series, title):
@@ -37,6 +38,23 @@ def plot_energy(path, times, kinetic, strain):
     ax.set_ylabel("energy [J/m]")
     ax.legend()
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_against_exact(path, times, numerical, exact_times, exact, title):
+    """Numerical probes (lines) over the exact solution (dashed), one panel each: the form
+    of the paper's Figs. 5.1 and 5.2."""
+    fig, axes = plt.subplots(len(exact), 1, figsize=(7, 3 * len(exact)), squeeze=False)
+    for ax, name in zip(axes[:, 0], exact):
+        ax.plot(times, numerical[name], label=f"{name} pdflow")
+        ax.plot(exact_times, exact[name], "k--", lw=1, label=f"{name} exact (u-p)")
+        ax.set_ylabel(name)
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize="small")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

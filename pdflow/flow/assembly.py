@@ -107,6 +107,14 @@ class FlowMatrices:
 
     Each coefficient is a scalar or an array of ``element_shape`` over the owned elements.
 
+    ``mirror`` maps a side to the (u_x, u_y) signs of the solid's mirror there (symmetry:
+    normal component odd; clamped: both odd). The elements spanning node to node stop half
+    a cell short of such a side; with a mirror the element between the boundary nodes and
+    their images is added, its beyond-the-side corners folded onto the images (p even, u
+    with the signs): the discretisation of the mirror-extended body, of which the real one
+    is half. Without it the coupling Q p would carry a spurious boundary force alpha p on
+    the nodes next to a symmetry plane, and the flow would miss the half cell there.
+
     Coefficient changes (damage turning reservoir into transition or fracture elements,
     Eqs. 2.2.6-2.2.8) go through ``update``: for the changed elements only, (new - old) K_e
     is added into the frozen pattern (ADD_VALUES, no new nonzeros, no mallocs), and the
@@ -116,22 +124,27 @@ class FlowMatrices:
     knows to rebuild its system matrix.
     """
 
-    def __init__(self, da_p, da_u, dx, storage, mobility, biot):
+    def __init__(self, da_p, da_u, dx, storage, mobility, biot, mirror=None):
         if da_p.getSizes() != da_u.getSizes() or da_p.getRanges() != da_u.getRanges():
             raise ValueError("da_p and da_u need the same sizes and ownership ranges")
         self.da_p, self.da_u, self.dx = da_p, da_u, float(dx)
+        self.mirror = dict(mirror or {})
         self.element_ranges = owned_element_ranges(da_p)
         (i0, i1), (j0, j1) = self.element_ranges
         self.element_shape = (j1 - j0, i1 - i0)
         self.S = _q1_matrix(da_p, 1)
         self.H = _q1_matrix(da_p, 1)
         self.Qt = _q1_matrix(da_p, 2)
-        rows, cols_u = self._element_dofs()
-        # coefficient name -> (matrix, its element matrix flattened, element rows, columns)
+        rows, cols_p, cols_u, u_signs, self._source = self._element_dofs()
+        ones = np.ones_like(cols_p, dtype=float)
+        p_signs = ones[:, :, None] * ones[:, None, :]
+        qt_signs = ones[:, :, None] * u_signs[:, None, :]
+        # coefficient name -> (matrix, element matrix, its sign per element entry (mirror
+        # folding), element rows, columns)
         self._terms = {
-            "storage": (self.S, q1.storage_matrix(self.dx).ravel(), rows, rows),
-            "mobility": (self.H, q1.permeability_matrix(self.dx).ravel(), rows, rows),
-            "biot": (self.Qt, q1.coupling_matrix(self.dx).T.ravel(), rows, cols_u),
+            "storage": (self.S, q1.storage_matrix(self.dx), p_signs, rows, cols_p),
+            "mobility": (self.H, q1.permeability_matrix(self.dx), p_signs, rows, cols_p),
+            "biot": (self.Qt, q1.coupling_matrix(self.dx).T, qt_signs, rows, cols_u),
         }
         self.storage = self._coefficient(storage)
         self.mobility = self._coefficient(mobility)
@@ -148,52 +161,103 @@ class FlowMatrices:
         (i0, i1), (j0, j1) = self.element_ranges
         return np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
 
+    def mirror_element_grid(self):
+        """Elements straddling this rank's mirror sides: (I, J) of their lower-left corners
+        (one index -1 or n - 1, i.e. a corner beyond the side), flat."""
+        (xs, xe), (ys, ye) = self.da_p.getRanges()
+        nx, ny = self.da_p.getSizes()
+        lo_i = -1 if xs == 0 and "left" in self.mirror else xs
+        hi_i = xe if xe == nx and "right" in self.mirror else min(xe, nx - 1)
+        lo_j = -1 if ys == 0 and "bottom" in self.mirror else ys
+        hi_j = ye if ye == ny and "top" in self.mirror else min(ye, ny - 1)
+        i, j = (a.ravel() for a in np.meshgrid(np.arange(lo_i, hi_i), np.arange(lo_j, hi_j)))
+        outside = (i < 0) | (i >= nx - 1) | (j < 0) | (j >= ny - 1)
+        return i[outside], j[outside]
+
+    def _fold(self, ci, cj):
+        """Corner nodes beyond a mirror side onto their images: (node i, node j, sign of
+        u_x, sign of u_y, inside)."""
+        nx, ny = self.da_p.getSizes()
+        sx, sy = np.ones(ci.shape), np.ones(ci.shape)
+        for side, beyond, image in (("left", ci < 0, -1 - ci), ("right", ci > nx - 1,
+                                                                  2 * nx - 1 - ci)):
+            if side in self.mirror:
+                sx = np.where(beyond, sx * self.mirror[side][0], sx)
+                sy = np.where(beyond, sy * self.mirror[side][1], sy)
+                ci = np.where(beyond, image, ci)
+        for side, beyond, image in (("bottom", cj < 0, -1 - cj), ("top", cj > ny - 1,
+                                                                    2 * ny - 1 - cj)):
+            if side in self.mirror:
+                sx = np.where(beyond, sx * self.mirror[side][0], sx)
+                sy = np.where(beyond, sy * self.mirror[side][1], sy)
+                cj = np.where(beyond, image, cj)
+        return ci, cj, sx, sy
+
     def _element_dofs(self):
-        """Global rows (p, n_elements x 4) and u columns (n_elements x 8, ordered
-        ux0, uy0, ux1, uy1, ...) of the owned elements."""
-        i, j = self.element_grid()
-        ci = i.reshape(-1, 1) + CORNERS[:, 0]
-        cj = j.reshape(-1, 1) + CORNERS[:, 1]
-        rows = global_indices(self.da_p, ci, cj)
-        cols = np.stack([global_indices(self.da_u, ci, cj, c) for c in (0, 1)], axis=-1)
-        return rows, cols.reshape(-1, 8)
+        """For the owned and the mirror elements: global p rows (n x 4, -1 for a corner
+        beyond a mirror side, which PETSc skips), p columns (n x 4) and u columns (n x 8,
+        ordered ux0, uy0, ux1, uy1, ...) with corners folded onto their images, the sign of
+        each u column, and each element's source: the owned element whose coefficients it
+        takes (itself, or the neighbour across the mirror side)."""
+        i, j = (a.ravel() for a in self.element_grid())
+        mi, mj = self.mirror_element_grid()
+        nx, ny = self.da_p.getSizes()
+        (i0, i1), (j0, j1) = self.element_ranges
+        si, sj = np.clip(mi, 0, nx - 2), np.clip(mj, 0, ny - 2)
+        if np.any((si < i0) | (si >= i1) | (sj < j0) | (sj >= j1)):
+            raise ValueError("a rank beside a mirror side must own at least two node rows")
+        source = np.concatenate([np.arange(i.size), (sj - j0) * (i1 - i0) + (si - i0)])
+        ci = np.concatenate([i, mi]).reshape(-1, 1) + CORNERS[:, 0]
+        cj = np.concatenate([j, mj]).reshape(-1, 1) + CORNERS[:, 1]
+        inside = (ci >= 0) & (ci < nx) & (cj >= 0) & (cj < ny)
+        fi, fj, sx, sy = self._fold(ci, cj)
+        cols_p = global_indices(self.da_p, fi, fj)
+        rows = np.where(inside, cols_p, -1)
+        cols_u = np.stack([global_indices(self.da_u, fi, fj, c) for c in (0, 1)], axis=-1)
+        signs = np.stack([sx, sy], axis=-1)
+        return rows, cols_p, cols_u.reshape(-1, 8), signs.reshape(-1, 8), source
 
     def _coefficient(self, value):
         return np.array(np.broadcast_to(np.asarray(value, dtype=float), self.element_shape))
 
     def _add(self, name, elements, factors):
-        """ADD factor_e * K_e of the selected elements (a flat boolean mask) to a matrix."""
-        mat, k_e, rows, cols = self._terms[name]
+        """ADD factor_e * K_e of the selected elements (a boolean mask over owned and mirror
+        elements) to a matrix."""
+        mat, k_e, signs, rows, cols = self._terms[name]
         if not elements.any():
             return  # setValuesRCV divides by the number of blocks
-        mat.setValuesRCV(rows[elements], cols[elements], np.outer(factors, k_e),
+        values = factors[:, None, None] * k_e[None] * signs[elements]
+        mat.setValuesRCV(rows[elements], cols[elements], values.reshape(len(values), -1),
                          addv=PETSc.InsertMode.ADD_VALUES)
 
     def assemble(self):
         """Build S, H and Qt from scratch out of the stored coefficients (collective)."""
-        every = np.ones(self.element_shape[0] * self.element_shape[1], dtype=bool)
+        every = np.ones(self._source.size, dtype=bool)
         for name, (mat, *_) in self._terms.items():
             mat.zeroEntries()
-            self._add(name, every, getattr(self, name).ravel())
+            self._add(name, every, getattr(self, name).ravel()[self._source])
             mat.assemble()
         self.revision += 1
 
     def update(self, changed, storage=None, mobility=None, biot=None):
         """Change the coefficients of the elements marked in ``changed`` (a boolean array
         of ``element_shape``) to the given arrays' values there (None: keep), by adding
-        (new - old) K_e of those elements only.  Collective; returns the number of changed
-        elements over all ranks (0: nothing was done)."""
+        (new - old) K_e of those elements (and of the mirror elements that copy them) only.
+        Collective; returns the number of changed elements over all ranks (0: nothing was
+        done)."""
         changed = np.asarray(changed, dtype=bool)
         if changed.shape != self.element_shape:
             raise ValueError(f"changed has shape {changed.shape}, not {self.element_shape}")
         n_changed = self.da_p.getComm().tompi4py().allreduce(int(changed.sum()))
         if n_changed == 0:
             return 0
+        touched = changed.ravel()[self._source]
         for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot)):
             if value is None:
                 continue
             old, new = getattr(self, name), self._coefficient(value)
-            self._add(name, changed.ravel(), new[changed] - old[changed])
+            difference = (new - old).ravel()[self._source]
+            self._add(name, touched, difference[touched])
             old[changed] = new[changed]
         # Every rank assembles every matrix: assembly is collective, and a rank's changed
         # elements add to rows that other ranks own.

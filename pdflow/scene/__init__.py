@@ -154,14 +154,52 @@ def check_dynamic(scene):
                              "and not 'time'")
         names.append(probe["name"])
     for k, result in enumerate(scene["results"]):
-        for name in result["probes"]:
+        wanted = result["probes"] if result["type"] == "wave-speed" else \
+            [result["displacement_probe"], result["pressure_probe"]]
+        for name in wanted:
             if name not in names:
-                raise SceneError(f"results[{k}].probes: {name!r} is not a probe "
+                raise SceneError(f"results[{k}]: {name!r} is not a probe "
                                  f"({', '.join(names) or 'none defined'})")
+        if result["type"] == "consolidation-error":
+            check_consolidation(scene, k)
+    check_flow(scene)
     for k, load in enumerate(scene["loads"]):
         if load["type"] == "traction" and load["from"] >= load["to"]:
             raise SceneError(f"loads[{k}]: from = {load['from']:g} m must be below "
                              f"to = {load['to']:g} m")
+
+
+def check_flow(scene):
+    """A pressure needs a fluid; a fluid needs a positive storage coefficient."""
+    flow = scene["flow"]
+    if flow is None:
+        for k, probe in enumerate(scene["probes"]):
+            if probe["field"] == "pressure":
+                raise SceneError(f"probes[{k}].field = pressure, but the scene has no flow "
+                                 "section (it is dry)")
+        if "pressure" in scene["output"]["fields"]:
+            raise SceneError("output.fields lists pressure, but the scene has no flow section")
+        return
+    if flow["storage"] == "given" and not flow["storage_value"] > 0.0:
+        raise SceneError("flow.storage = given needs flow.storage_value > 0 (1/Pa)")
+    from pdflow.flow.properties import storage_coefficient
+    S = storage_coefficient(flow)
+    if not S > 0.0:
+        raise SceneError(f"flow.storage = {flow['storage']} gives S = {S:.4g} 1/Pa for "
+                         f"biot = {flow['biot']:g}, porosity = {flow['porosity']:g}: it must be "
+                         "positive (choose storage: biot, or a given storage_value)")
+
+
+def check_consolidation(scene, k):
+    tops = [load for load in scene["loads"]
+            if load["type"] == "traction" and load["side"] == "top"]
+    if len(tops) != 1 or tops[0]["value"][0] != 0.0 or tops[0]["start"] != 0.0:
+        raise SceneError(f"results[{k}] (consolidation-error) needs exactly one normal "
+                         "traction on the top side starting at t = 0")
+    sides = scene["boundaries"]
+    if (sides["left"], sides["right"], sides["bottom"]) != ("symmetry",) * 3:
+        raise SceneError(f"results[{k}] (consolidation-error) is for a 1D column: "
+                         "boundaries left, right and bottom must be symmetry")
 
 
 def dump_scene(scene):

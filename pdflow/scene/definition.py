@@ -10,8 +10,8 @@ from pdflow.scene.schema import Choice, Flag, ListOf, Number, Section, Tagged, T
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "symmetry", "clamped")
-POINT_FIELDS = ("u_x", "u_y", "v_x", "v_y", "dilatation")
-FIELD_OUTPUTS = ("displacement", "velocity", "dilatation")
+POINT_FIELDS = ("u_x", "u_y", "v_x", "v_y", "dilatation", "pressure")
+FIELD_OUTPUTS = ("displacement", "velocity", "dilatation", "pressure")
 
 length = Number(unit="m", low=0.0, low_open=True)
 time_instant = Number(unit="s", low=0.0)
@@ -34,7 +34,8 @@ GRID = Section({
 MATERIAL = Section({
     "E": Number(unit="Pa", low=0.0, low_open=True, doc="Young's modulus (drained)"),
     "nu": Number(unit="-", low=0.0, high=0.5, high_open=True, doc="Poisson's ratio"),
-    "rho": Number(unit="kg/m^3", low=0.0, low_open=True, doc="mass density"),
+    "rho": Number(unit="kg/m^3", low=0.0, low_open=True,
+                  doc="mass density (of the mixture, in a saturated scene)"),
 })
 
 BOUNDARIES = Section({side: Choice(BOUNDARY_KINDS, default="free") for side in SIDES},
@@ -79,6 +80,30 @@ OUTPUT = Section({
     "progress_every": Number(default=2.0, unit="s of wall time", low=0.0, low_open=True),
 })
 
+FLOW_SIDE_KINDS = ("impermeable", "drained")
+
+FLOW = Section({
+    "biot": Number(unit="-", low=0.0, high=1.0, doc="Biot coefficient alpha"),
+    "porosity": Number(unit="-", low=0.0, high=1.0, low_open=True, doc="n"),
+    "grain_bulk_modulus": Number(unit="Pa", low=0.0, low_open=True,
+                                 doc="K_s (the paper's K_r)"),
+    "fluid_bulk_modulus": Number(unit="Pa", low=0.0, low_open=True, doc="K_w"),
+    "storage": Choice(("paper", "biot", "given"), default="biot",
+                      doc="paper: (alpha-n)(1-alpha)/K_s + n/K_w (Eq. 2.2.2); "
+                          "biot: (alpha-n)/K_s + n/K_w; given: storage_value"),
+    "storage_value": Number(default=math.nan, unit="1/Pa", low=0.0, low_open=True),
+    "permeability": Number(unit="m^2", low=0.0, doc="intrinsic permeability k"),
+    "viscosity": Number(unit="Pa s", low=0.0, low_open=True, doc="mu_w"),
+    "theta": Number(default=0.5, unit="-", low=0.5, high=1.0,
+                    doc="theta-method: 0.5 Crank-Nicolson, 1 backward Euler"),
+    "coupling": Choice(("fe", "pd"), default="fe",
+                       doc="coupling matrix of the momentum row (paper Remark 1): fe, the Q "
+                           "of the flow row (energy-consistent); pd, the PD term Q^PD"),
+    "boundaries": Section({side: Choice(FLOW_SIDE_KINDS, default="impermeable")
+                           for side in SIDES}),
+    "drained_pressure": Number(default=0.0, unit="Pa", doc="p on drained sides"),
+}, optional=True, doc="pore fluid; a scene without it is dry and builds no flow solver")
+
 PROBE = Section({
     "name": Text(),
     "field": Choice(POINT_FIELDS),
@@ -89,7 +114,14 @@ WAVE_SPEED = Section({
     "probes": ListOf(Text(), min_length=2, doc="two probes of a velocity component"),
 }, doc="arrival time at each probe (first crossing of half its peak); speed between them")
 
-RESULTS = ListOf(Tagged({"wave-speed": WAVE_SPEED}), default=[])
+CONSOLIDATION_ERROR = Section({
+    "displacement_probe": Text(default="u_top"),
+    "pressure_probe": Text(default="p_bottom"),
+    "inversion": Choice(("durbin", "dehoog"), default="durbin"),
+}, doc="errors of the probes against the exact u-p column (pdflow.analysis.consolidation)")
+
+RESULTS = ListOf(Tagged({"wave-speed": WAVE_SPEED, "consolidation-error": CONSOLIDATION_ERROR}),
+                 default=[])
 
 PATCH_TEST = Section({
     "strains": Section({
@@ -107,6 +139,7 @@ SCENE = Section({
     "domain": DOMAIN,
     "grid": GRID,
     "material": MATERIAL,
+    "flow": FLOW,
     "boundaries": BOUNDARIES,
     "loads": LOADS,
     "initial": INITIAL,

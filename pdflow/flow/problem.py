@@ -1,0 +1,71 @@
+"""The pore-pressure field of a scene on the grid's decomposition: flow DMDA, matrices, the
+theta-method solver, boundary conditions, and the two ways the pressure acts on the solid.
+
+The flow DMDA has the material-point grid's sizes and ownership ranges (Q1 nodes are the
+material points), so its global Vec is laid out like the solid's scalar DMDA and the
+pressure reaches the PD kernel through the same halo exchange as the dilatation.
+"""
+
+import numpy as np
+from petsc4py import PETSc
+
+from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
+from pdflow.flow.assembly import FlowMatrices, side_nodes
+from pdflow.flow.theta import ThetaStep
+
+
+def mirror_signs(solid_kinds):
+    """The solid's mirror sides with their (u_x, u_y) signs, for the flow's mirror elements."""
+    signs = {}
+    for side, kind in solid_kinds.items():
+        table = NORMAL_X_SIGNS if side in ("left", "right") else NORMAL_Y_SIGNS
+        if kind in table:
+            signs[side] = table[kind]
+    return signs
+
+
+class FlowProblem:
+    """p on the grid, advanced by ``step(u^n, u^{n-1})`` (Eq. 3.4.5, paper-notes item 6)."""
+
+    def __init__(self, grid, properties, flow_scene, solid_kinds, dt):
+        self.grid, self.properties = grid, properties
+        self.da = PETSc.DMDA().create(
+            dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
+            ownership_ranges=grid.ownership_ranges(), comm=grid.comm)
+        self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
+                                     properties.mobility, properties.biot,
+                                     mirror=mirror_signs(solid_kinds))
+        rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
+                if kind == "drained"]
+        rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
+        self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
+                                dirichlet_values=flow_scene["drained_pressure"])
+        self.p = self.da.createGlobalVec()
+        self.p.set(0.0)
+        self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))
+        self.p.assemble()
+        self.sources = None
+        self.force_vec = grid.da_vector.createGlobalVec()
+
+    def step(self, u_now, u_previous):
+        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1}."""
+        return self.solver.step(self.p, self.sources, u_now, u_previous)
+
+    def pressure(self):
+        """Owned pressure as a [j, i] view."""
+        return self.grid.scalar_array(self.p)
+
+    def fe_force_density(self):
+        """Q p / V: the pressure's force density through the FE coupling matrix, [j, i, c].
+
+        The momentum row of Eq. 3.1.11 reads M a = ... + Q p (paper-notes item 5): pore
+        pressure pushes the skeleton apart; Q p is a nodal force per unit thickness.
+        """
+        self.matrices.Qt.multTranspose(self.p, self.force_vec)
+        return self.grid.vector_array(self.force_vec) / (self.grid.dx * self.grid.dx)
+
+    def destroy(self):
+        self.solver.destroy()
+        self.matrices.destroy()
+        for obj in (self.p, self.force_vec, self.da):
+            obj.destroy()

@@ -15,7 +15,7 @@ import sys
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_UNSTABLE = 0, 1, 2, 3
 
-OPTIONS_WITH_VALUE = ("-o", "--output", "--set")
+OPTIONS_WITH_VALUE = ("-o", "--output", "--set", "--dt")
 FLAGS = ("-h", "--help")
 
 
@@ -63,6 +63,9 @@ def parser():
     run.add_argument("-o", "--output", default=None,
                      help="output folder (default: pdflow-out/<scene name>)")
     add_set_option(run)
+    run.add_argument("--dt", default=None, metavar="SECONDS|auto",
+                     help="time step, or auto: a safe fraction of the stable bound "
+                          "(same as --set time.dt=...)")
     sub.add_parser("scenes", help="list the built-in scenes")
     show = sub.add_parser("show", help="print a resolved scene as YAML")
     show.add_argument("scene", nargs="?", default=None)
@@ -110,7 +113,8 @@ def command_run(args):
     from pdflow.scene import load_scene
     from pdflow.simulation import build
     comm = MPI.COMM_WORLD
-    scene = load_scene(scene_name(args), args.set)
+    overrides = args.set + ([f"time.dt={args.dt}"] if args.dt else [])
+    scene = load_scene(scene_name(args), overrides)
     simulation = build(scene, comm)
     outdir = args.output or os.path.join("pdflow-out", scene["name"])
     if comm.rank == 0:

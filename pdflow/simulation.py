@@ -28,6 +28,7 @@ from pdflow.peridynamics.solid import Solid
 from pdflow.probes import Probes
 from pdflow.profiling import Stages
 from pdflow.scene import dump_scene
+from pdflow.scene.definition import DT_AUTO_FRACTION
 from pdflow.stability import stable_step, undrained_stable_step
 from pdflow.stepper import HealthCheck, Stepper
 
@@ -81,10 +82,9 @@ class DynamicRun:
         self.scene, self.comm = scene, comm
         self.grid, self.family, self.solid = build_solid(scene, comm)
         self.material = self.solid.material
-        self.dt = scene["time"]["dt"]
         self.poro = poro_properties(scene["flow"]) if scene["flow"] else None
         self.bound = self.stable_step()
-        self.check_time_step()
+        self.dt = self.time_step(scene["time"]["dt"])
         self.stages = Stages()
         self.loads = Loads(self.grid, self.family, scene["loads"])
         if self.poro is None:
@@ -105,12 +105,24 @@ class DynamicRun:
         return undrained_stable_step(self.family, self.material, self.poro.biot,
                                      self.poro.storage, self.poro.coupling)
 
-    def check_time_step(self):
-        if self.dt > self.bound.dt_critical:
+    def time_step(self, requested):
+        """The scene's dt, refused above the stable bound; ``auto``: a safe fraction of it."""
+        if self.bound.unconditionally_unstable:
             raise SceneError(
-                f"time.dt = {self.dt:.4g} s is above the stable limit {self.bound.dt_critical:.4g}"
-                f" s (2/omega_max of the {self.bound.stiffness} lattice; the paper's delta/c' is "
-                f"{self.bound.paper_bound:.4g} s): choose dt in (0, {self.bound.dt_critical:.4g}] s")
+                f"flow.coupling = {self.poro.coupling} makes the staggered step unstable for any "
+                f"dt here: the undrained lattice has modes of negative stiffness (softest/"
+                f"stiffest eigenvalue {self.bound.softest:.3g}), the clash of a non-local "
+                f"momentum coupling with the local flow row (paper Remark 1); use "
+                f"flow.coupling = fe")
+        if requested == "auto":
+            return DT_AUTO_FRACTION * self.bound.dt_critical
+        if requested > self.bound.dt_critical:
+            raise SceneError(
+                f"time.dt = {requested:.4g} s is above the stable limit "
+                f"{self.bound.dt_critical:.4g} s (2/omega_max of the {self.bound.stiffness} "
+                f"lattice; the paper's delta/c' is {self.bound.paper_bound:.4g} s): choose dt "
+                f"in (0, {self.bound.dt_critical:.4g}] s, or time.dt = auto")
+        return requested
 
     def initial_velocity(self):
         spec = self.scene["initial"]["velocity"]
@@ -133,7 +145,9 @@ class DynamicRun:
 
     def run(self, outdir):
         scene, comm = self.scene, self.comm
-        self.say(self.bound.describe(self.dt))
+        self.say(self.bound.describe(self.dt)
+                 + (f" (time.dt = auto: {DT_AUTO_FRACTION} of dt_crit)"
+                    if scene["time"]["dt"] == "auto" else ""))
         out = self.scene["output"]
         stepper = Stepper(comm, self.model, scene["time"]["t_end"], out["times"],
                           out["history_every"], out["check_every"], out["progress_every"],
@@ -153,6 +167,8 @@ class DynamicRun:
         if comm.rank == 0:
             self.plot(outdir, sink.history)
         self.say(f"{steps} steps in {wall:.2f} s; results in {outdir}")
+        for line in describe_results(summary["results"]):
+            self.say(line)
         return summary
 
     def summary(self, sink, stepper, wall, status):
@@ -248,6 +264,21 @@ class DynamicRun:
         if self.scene["output"]["energy"]:
             plots.plot_energy(os.path.join(outdir, "energy.png"), times,
                               history.column("kinetic_energy"), history.column("strain_energy"))
+
+
+def describe_results(results):
+    """One line per scene-defined result, for the end of a run."""
+    lines = []
+    if "wave_speed" in results:
+        w = results["wave_speed"]
+        lines.append(f"wave speed {w['measured']:.6g} m/s, expected {w['expected']:.6g} m/s "
+                     f"({100 * w['relative_error']:+.2f} %)")
+    for key, e in results.get("error", {}).items():
+        lines.append(f"error of {key} against the exact solution: relative L2 "
+                     f"{e['rel_l2']:.3e}, relative max {e['rel_max']:.3e}")
+    if "energy" in results:
+        lines.append(f"energy: max relative drift {results['energy']['max_relative_drift']:.3e}")
+    return lines
 
 
 class OutputSink:

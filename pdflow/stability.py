@@ -22,6 +22,12 @@ class StableStep:
     paper_bound: float     # delta / c' of Eq. 3.13
     wave_speed: float      # c' used by the paper's bound
     stiffness: str         # what stiffness the bound is for
+    softest: float = 0.0   # min Re eig / max Re eig of the symbol: < 0 means growing modes
+
+    @property
+    def unconditionally_unstable(self):
+        """A mode of negative stiffness grows exponentially whatever dt is."""
+        return self.softest < -1e-9
 
     def describe(self, dt):
         return (f"stable step for the {self.stiffness} lattice: dt_crit = 2/omega_max = "
@@ -99,16 +105,18 @@ def undrained_coupling_symbol(family, wavevectors, alpha, storage, coupling):
 
 
 def omega_max_of(symbol, rho):
-    """Largest frequency of a (possibly non-Hermitian) symbol: sqrt(max Re eig / rho)."""
-    lam = np.linalg.eigvals(symbol).real.max()
-    return float(np.sqrt(max(lam, 0.0) / rho))
+    """Largest frequency of a (possibly non-Hermitian) symbol: sqrt(max Re eig / rho), and
+    the softest eigenvalue relative to the stiffest."""
+    lam = np.linalg.eigvals(symbol).real
+    top = lam.max()
+    return float(np.sqrt(max(top, 0.0) / rho)), float(lam.min() / top)
 
 
 def lattice_omega_max(family, material, samples=48):
     """Highest frequency of the interior dry lattice over the Brillouin zone."""
     k = brillouin_zone(family.dx, samples)
     symbol = linearised_symbol(family, material.bulk, material.shear, k)
-    return omega_max_of(symbol, material.rho)
+    return omega_max_of(symbol, material.rho)[0]
 
 
 def stable_step(family, material):
@@ -124,8 +132,8 @@ def undrained_stable_step(family, material, alpha, storage, coupling, samples=48
     k = brillouin_zone(family.dx, samples)
     symbol = linearised_symbol(family, material.bulk, material.shear, k)
     symbol = symbol + undrained_coupling_symbol(family, k, alpha, storage, coupling)
-    omega = omega_max_of(symbol, material.rho)
+    omega, softest = omega_max_of(symbol, material.rho)
     c = float(np.sqrt((material.constrained_modulus + alpha ** 2 / storage) / material.rho))
     return StableStep(dt_critical=2.0 / omega, omega_max=omega,
                       paper_bound=family.horizon / c, wave_speed=c,
-                      stiffness=f"undrained ({coupling} coupling)")
+                      stiffness=f"undrained ({coupling} coupling)", softest=softest)

@@ -6,6 +6,7 @@ anything is built or written.
 """
 
 import copy
+import math
 import os
 import re
 from importlib import resources
@@ -35,7 +36,7 @@ SceneLoader.add_implicit_resolver(
 
 def parse_yaml(text):
     return yaml.load(text, Loader=SceneLoader)
-DEFAULT_SCENE = "elastic-wave"
+DEFAULT_SCENE = "consolidation"
 
 
 def builtin_names():
@@ -117,12 +118,11 @@ def load_scene(name_or_path=DEFAULT_SCENE, overrides=()):
 def check_combinations(scene):
     """Checks that involve several fields at once."""
     dom, grid = scene["domain"], scene["grid"]
-    horizon = grid["m_r"] * grid["dx"]
+    reach = int(math.floor(grid["m_r"] * (1.0 + 1e-9)))
     for side_name, extent in (("width", dom["width"]), ("height", dom["height"])):
-        if extent < 2.0 * horizon * (1.0 - 1e-9):
-            raise SceneError(f"domain.{side_name} = {extent:g} m is too small for the horizon "
-                             f"delta = m_r dx = {horizon:g} m: it must be at least "
-                             f"2 delta = {2 * horizon:g} m")
+        if extent < reach * grid["dx"] * (1.0 - 1e-9):
+            raise SceneError(f"domain.{side_name} = {extent:g} m is narrower than the "
+                             f"family's reach floor(m_r) dx = {reach * grid['dx']:g} m")
         points = extent / grid["dx"]
         if abs(points - round(points)) > 1e-6 * points:
             raise SceneError(f"domain.{side_name} = {extent:g} m is not a whole number of "

@@ -6,7 +6,8 @@ the simulation built from it has nothing of them: no flow section, no flow solve
 
 import math
 
-from pdflow.scene.schema import Choice, Flag, ListOf, Number, Section, Tagged, Text, Vector
+from pdflow.scene.schema import (Choice, Flag, ListOf, Number, NumberOr, Section, Tagged,
+                                 Text, Vector)
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "symmetry", "clamped")
@@ -64,8 +65,11 @@ GAUSSIAN_VELOCITY = Section({
 
 INITIAL = Section({"velocity": GAUSSIAN_VELOCITY})
 
+DT_AUTO_FRACTION = 0.9
+
 TIME = Section({
-    "dt": Number(unit="s", low=0.0, low_open=True),
+    "dt": NumberOr(Number(unit="s", low=0.0, low_open=True), "auto",
+                   doc=f"time step; auto: {DT_AUTO_FRACTION} of the stable bound"),
     "t_end": Number(unit="s", low=0.0),
 }, optional=True, doc="needed by a dynamic study")
 

@@ -52,6 +52,27 @@ class Number:
 
 
 @dataclass(frozen=True)
+class NumberOr:
+    """A number checked by ``number``, or one keyword (such as ``auto``)."""
+
+    number: Number
+    word: str
+    doc: str = ""
+
+    @property
+    def default(self):
+        return self.number.default
+
+    def check(self, value, path):
+        if value == self.word:
+            return value
+        try:
+            return self.number.check(value, path)
+        except SceneError as err:
+            raise SceneError(f"{err} or '{self.word}'") from None
+
+
+@dataclass(frozen=True)
 class Choice:
     """One of a fixed set of strings."""
 

@@ -28,7 +28,7 @@ boundaries: {left: symmetry, right: symmetry, bottom: symmetry, top: free}
 loads:
   - {type: traction, side: top, value: [0.0, -1.0], start: 0.0}   # Pa, sudden compression
 # The paper's dt = 1e-5 s is above the stable limit of the saturated column (6.9e-6 s here
-# for the FE coupling at dx = 7.5 mm): pdflow refuses it.
+# for the FE coupling at dx = 7.5 mm; 6.3e-6 s in the consistent variant): pdflow refuses it.
 time: {dt: 5.0e-6, t_end: 0.02}
 output:
   times: [0.005, 0.01, 0.015, 0.02]

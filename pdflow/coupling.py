@@ -9,15 +9,19 @@ the coupled operator is symmetric and the step has an energy; ``pd`` uses the PD
 term of Eq. 2.14 (Q^PD p).
 """
 
+import numpy as np
+
 from pdflow.explicit import CentralDifference, Snapshot
+from pdflow.flow import domains
 
 
 class StaggeredPoroelastic(CentralDifference):
     """Central differences for the solid, driven by the flow problem's pressure."""
 
-    def __init__(self, grid, solid, loads, dt, stages, flow):
+    def __init__(self, grid, solid, loads, dt, stages, flow, damage_to_flow=None):
         super().__init__(grid, solid, loads, dt, stages)
         self.flow = flow
+        self.damage_to_flow = damage_to_flow
         self.alpha = flow.properties.biot
         self.use_pd_coupling = flow.properties.coupling == "pd"
         self.u_previous = self.u.duplicate()
@@ -30,8 +34,11 @@ class StaggeredPoroelastic(CentralDifference):
         return self.solid.force(self.u) + self.flow.fe_force_density()
 
     def advance(self, observe=None):
+        if self.damage_to_flow is not None:
+            with self.stages("Flow assembly"):
+                self.damage_to_flow.update(self.step_index)
         with self.stages("Flow solve"):
-            self.flow.step(self.u, self.u_previous)
+            self.flow.step(self.u, self.u_previous, self.t + self.dt)
         self.u.copy(self.u_previous)
         super().advance(observe)
 
@@ -46,7 +53,39 @@ class StaggeredPoroelastic(CentralDifference):
 class PoroSnapshot(Snapshot):
     """A snapshot that also shows the pressure paired with u^n (p^{n+1} of the scheme)."""
 
-    def fields(self):
-        fields = super().fields()
-        fields["pressure"] = self.model.flow.pressure()
-        return fields
+    def compute(self, name):
+        if name == "pressure":
+            return self.model.flow.pressure()
+        return super().compute(name)
+
+
+class DamageToFlow:
+    """Damage and crack opening change the flow (paper section 2.3): every ``every`` steps,
+    the elements' domains, aperture and properties are recomputed and the flow matrices are
+    updated where, and only where, an element's properties changed."""
+
+    def __init__(self, grid, solid, flow, props, line_y, every):
+        self.grid, self.solid, self.flow, self.props = grid, solid, flow, props
+        self.every = every
+        (i0, i1), (j0, j1) = flow.matrices.element_ranges
+        self.offset = (j0 - grid.ys, i0 - grid.xs)
+        self.shape = flow.matrices.element_shape
+        j = np.arange(j0, j1)
+        lower, upper = (j + 0.5) * grid.dx, (j + 1.5) * grid.dx
+        straddles = (lower < line_y) & (upper > line_y) if line_y is not None else \
+            np.zeros(j.size, dtype=bool)
+        self.straddles = np.broadcast_to(straddles[:, None], self.shape)
+
+    def update(self, step_index):
+        if step_index % self.every:
+            return 0
+        g = self.grid.ghost
+        phi = self.solid.ghosted_scalar(self.solid.damage())
+        phi_e = domains.element_damage(phi, *self.offset, self.shape, g)
+        u_y = self.grid.vector_array(self.solid.u_local)[..., 1]
+        aperture = domains.straddling_aperture(u_y, *self.offset, self.shape, g,
+                                               self.straddles)
+        storage, mobility, biot = domains.element_properties(phi_e, aperture, self.props)
+        m = self.flow.matrices
+        changed = (storage != m.storage) | (mobility != m.mobility) | (biot != m.biot)
+        return m.update(changed, storage=storage, mobility=mobility, biot=biot)

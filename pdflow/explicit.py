@@ -72,12 +72,28 @@ class Snapshot:
     def __init__(self, model, v_minus, v_plus):
         self.model, self.v_minus, self.v_plus = model, v_minus, v_plus
         self.t, self.step_index = model.t, model.step_index
+        self._cache = {}
 
-    def fields(self):
-        grid = self.model.grid
-        return {"displacement": self.model.displacement(),
-                "velocity": 0.5 * (self.v_minus + self.v_plus),
-                "dilatation": self.model.solid.theta[grid.owned]}
+    def field(self, name):
+        """An owned field at t_n, computed on first request (damage costs a bond pass)."""
+        if name not in self._cache:
+            self._cache[name] = self.compute(name)
+        return self._cache[name]
+
+    def fields(self, names):
+        return {name: self.field(name) for name in names}
+
+    def compute(self, name):
+        model = self.model
+        if name == "displacement":
+            return model.displacement()
+        if name == "velocity":
+            return 0.5 * (self.v_minus + self.v_plus)
+        if name == "dilatation":
+            return model.solid.theta[model.grid.owned]
+        if name == "damage":
+            return model.solid.damage()
+        raise KeyError(f"no field {name!r} in this model")
 
     def local_energies(self):
         """This rank's (kinetic, strain) energy per unit thickness at t_n, J/m."""

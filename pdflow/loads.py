@@ -29,6 +29,21 @@ def traction_body_force(grid, family, load):
     return b
 
 
+def crack_pressure_body_force(grid, family, load):
+    """A pressure on both faces of a crack along y = load["y"]: the point rows within delta
+    above the line are pushed up, those below pushed down, each layer's resultant equal to
+    the pressure times the loaded length."""
+    x, y = grid.owned_coordinates()
+    depth = traction_layer_rows(family) * grid.dx
+    along = (x >= load["from"]) & (x <= load["to"])
+    above = along & (y > load["y"]) & (y - load["y"] < depth)
+    below = along & (y < load["y"]) & (load["y"] - y < depth)
+    b = np.zeros(x.shape + (2,))
+    b[above, 1] = load["value"] / depth
+    b[below, 1] = -load["value"] / depth
+    return b
+
+
 def uniform_body_force(grid, load):
     b = np.zeros((grid.ny_local, grid.nx_local, 2))
     b[...] = load["value"]
@@ -44,6 +59,8 @@ class Loads:
         for load in scene_loads:
             if load["type"] == "traction":
                 b = traction_body_force(grid, family, load)
+            elif load["type"] == "crack-pressure":
+                b = crack_pressure_body_force(grid, family, load)
             else:
                 b = uniform_body_force(grid, load)
             self.terms.append((load["start"], b))

@@ -9,7 +9,8 @@ from mpi4py import MPI
 
 FIELD_COMPONENT = {"u_x": ("displacement", 0), "u_y": ("displacement", 1),
                    "v_x": ("velocity", 0), "v_y": ("velocity", 1),
-                   "dilatation": ("dilatation", None), "pressure": ("pressure", None)}
+                   "dilatation": ("dilatation", None), "pressure": ("pressure", None),
+                   "damage": ("damage", None)}
 
 
 class Probes:
@@ -21,12 +22,12 @@ class Probes:
         self.specs = [(FIELD_COMPONENT[p["field"]], grid.owned_index(*p["at"]))
                       for p in scene_probes]
 
-    def sample(self, fields):
-        """Probe values from owned field arrays {'displacement': ..., 'velocity': ...}."""
+    def sample(self, snapshot):
+        """Probe values of a snapshot (its owned fields, read where this rank owns a probe)."""
         local = np.zeros(len(self.specs))
         for k, ((field, component), index) in enumerate(self.specs):
             if index is not None:
-                value = fields[field][index]
+                value = snapshot.field(field)[index]
                 local[k] = value if component is None else value[component]
         total = np.zeros_like(local)
         self.comm.Allreduce(local, total, op=MPI.SUM)

@@ -19,10 +19,14 @@ from pdflow.explicit import CentralDifference
 from pdflow.flow.problem import FlowProblem
 from pdflow.flow.properties import poro_properties
 from pdflow.grid import Grid
-from pdflow.io.fields import FieldWriter
+from pdflow.analysis import fracture_plots
+from pdflow.io.fields import FieldWriter, read_field
 from pdflow.io.history import History, write_summary
 from pdflow.loads import Loads
-from pdflow.peridynamics import osb
+from pdflow.analysis.cracks import CrackTracker
+from pdflow.coupling import DamageToFlow
+from pdflow.flow.domains import FractureFlow
+from pdflow.peridynamics import fracture, osb
 from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.solid import Solid
 from pdflow.probes import Probes
@@ -39,12 +43,24 @@ def material_of(scene):
 
 
 def build_solid(scene, comm):
-    """Family, grid and PD solid of a scene."""
+    """Family, grid and PD solid of a scene; bond state only if the scene has fracture."""
     g = scene["grid"]
     family = make_family(g["dx"], g["m_r"], g["quadrature"])
     grid = Grid.from_scene(comm, scene["domain"], g["dx"], family.ghost_width)
-    solid = Solid(grid, family, material_of(scene), scene["boundaries"])
+    material = material_of(scene)
+    bonds = None
+    if scene["fracture"] is not None:
+        s_c = fracture.critical_stretch(scene["fracture"]["G_c"], material, family.horizon,
+                                        scene["fracture"]["critical_stretch"])
+        bonds = fracture.make_bond_state(grid, family, scene["fracture"], s_c)
+    solid = Solid(grid, family, material, scene["boundaries"], bonds)
     return grid, family, solid
+
+
+def crack_line(fracture_scene):
+    """The line along which the crack is measured (the crack path, else the initial crack)."""
+    part = fracture_scene["crack_path"] or fracture_scene["initial_crack"]
+    return part["y"]
 
 
 def build(scene, comm):
@@ -94,9 +110,24 @@ class DynamicRun:
             self.flow = FlowProblem(self.grid, self.poro, scene["flow"], scene["boundaries"],
                                     self.dt)
             self.model = StaggeredPoroelastic(self.grid, self.solid, self.loads, self.dt,
-                                              self.stages, self.flow)
+                                              self.stages, self.flow, self.damage_to_flow())
         self.probes = Probes(comm, self.grid, scene["probes"])
+        self.crack = CrackGauge(self) if scene["fracture"] is not None else None
         self.exact_curves = None
+
+    def damage_to_flow(self):
+        """The damage-dependent flow of a saturated scene with fracture, else None."""
+        frac, flow = self.scene["fracture"], self.scene["flow"]
+        if frac is None:
+            return None
+        props = FractureFlow(c1=frac["c1"], c2=frac["c2"],
+                             permeability_law=frac["permeability_law"],
+                             reservoir_permeability=flow["permeability"],
+                             reservoir_biot=flow["biot"], reservoir_storage=self.poro.storage,
+                             fluid_storage=1.0 / flow["fluid_bulk_modulus"],
+                             viscosity=flow["viscosity"], dx=self.grid.dx)
+        return DamageToFlow(self.grid, self.solid, self.flow, props, crack_line(frac),
+                            frac["flow_update_every"])
 
     def stable_step(self):
         """The bound for the stiffness the explicit step faces: undrained if saturated."""
@@ -204,6 +235,16 @@ class DynamicRun:
                                          "arrival_times": {near: t_near, far: t_far}}
             elif spec["type"] == "consolidation-error":
                 results["error"] = self.consolidation_errors(spec, history)
+        if self.crack is not None:
+            results.update(self.crack.tracker.summary())
+            results["critical_stretch"] = {
+                "used": self.solid.bonds.critical_stretch,
+                "formula": self.scene["fracture"]["critical_stretch"],
+                "consistent": fracture.critical_stretch(self.scene["fracture"]["G_c"],
+                                                        self.material, self.family.horizon),
+                "printed": fracture.critical_stretch(self.scene["fracture"]["G_c"],
+                                                     self.material, self.family.horizon,
+                                                     "printed")}
         if self.scene["output"]["energy"]:
             total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
             scale = np.abs(total).max()
@@ -261,9 +302,44 @@ class DynamicRun:
             plots.plot_against_exact(os.path.join(outdir, "consolidation.png"), times,
                                      {name: history.column(name) for name in exact},
                                      exact_times, exact, self.scene["name"])
+        if self.crack is not None:
+            self.plot_fracture(outdir, history)
         if self.scene["output"]["energy"]:
             plots.plot_energy(os.path.join(outdir, "energy.png"), times,
                               history.column("kinetic_energy"), history.column("strain_energy"))
+
+
+    def plot_fracture(self, outdir, history):
+        """Damage and pressure maps at the output times (Figs. 6.1-6.5) and the crack length
+        against time with the forerunning events (Fig. 6.6, one case)."""
+        tracker = self.crack.tracker
+        times, lengths = tracker.lengths()
+        fracture_plots.plot_crack_lengths(
+            os.path.join(outdir, "crack_length.png"),
+            [{"label": self.scene["name"], "times": times, "lengths": lengths,
+              "events": tracker.events(), "marks": self.scene["output"]["times"]}])
+        h5 = os.path.join(outdir, "fields.h5")
+        if not self.scene["output"]["times"]:
+            return
+        x = (np.arange(self.grid.nx) + 0.5) * self.grid.dx
+        y = (np.arange(self.grid.ny) + 0.5) * self.grid.dx
+        output_times = list(read_times(h5))
+        out = self.scene["output"]
+        for name, label, cmap, limits in (("damage", "damage", "viridis", (0.0, 1.0)),
+                                          ("pressure", "pore pressure [Pa]", "coolwarm",
+                                           (None, None))):
+            wanted = out[f"{name}_map_times"] or output_times
+            if name in out["fields"]:
+                maps = {t: read_field(h5, name, k) for k, t in enumerate(output_times)
+                        if any(abs(t - w) <= 1e-9 * max(w, 1e-30) for w in wanted)}
+                fracture_plots.plot_field_maps(os.path.join(outdir, f"{name}_maps.png"), x, y,
+                                               maps, label, cmap, *limits)
+
+
+def read_times(path):
+    import h5py
+    with h5py.File(path, "r") as f:
+        return f["times"][()]
 
 
 def describe_results(results):
@@ -276,9 +352,43 @@ def describe_results(results):
     for key, e in results.get("error", {}).items():
         lines.append(f"error of {key} against the exact solution: relative L2 "
                      f"{e['rel_l2']:.3e}, relative max {e['rel_max']:.3e}")
+    if "crack_length_final" in results:
+        events = results["forerunning_events"]
+        lines.append(f"crack length {results['crack_length_final']:.4g} m (half model), "
+                     f"{len(events)} forerunning event(s)"
+                     + "".join(f"; at {e['time']:.4g} s, {e['distance_ahead']:.4g} m ahead"
+                               for e in events))
     if "energy" in results:
         lines.append(f"energy: max relative drift {results['energy']['max_relative_drift']:.3e}")
     return lines
+
+
+class CrackGauge:
+    """The crack along its line: per-column broken share of the bonds across it (reduced
+    over ranks), fed to a CrackTracker that finds the tip and forerunning events."""
+
+    def __init__(self, run):
+        self.run = run
+        grid, family, solid = run.grid, run.family, run.solid
+        frac = run.scene["fracture"]
+        self.crossing, midpoint = fracture.crossing_masks(grid, family, crack_line(frac))
+        self.columns = np.clip(np.floor(midpoint / grid.dx).astype(int), 0, grid.nx - 1)
+        self.tracker = CrackTracker(grid.dx, threshold=frac["crack_threshold"])
+
+    def broken_fraction(self):
+        run = self.run
+        broken, total = fracture.broken_fraction_by_column(
+            run.solid.vol, run.family, run.grid.owned, run.solid.intact, self.crossing,
+            self.columns, run.grid.nx)
+        broken, total = run.comm.allreduce(broken), run.comm.allreduce(total)
+        return np.divide(broken, total, out=np.zeros_like(total), where=total > 0)
+
+    def measure(self, t):
+        """[crack length, bonds broken so far] at time t, after updating the tracker."""
+        self.tracker.update(t, self.broken_fraction())
+        times, lengths = self.tracker.lengths()
+        broken = self.run.comm.allreduce(self.run.solid.broken_total)
+        return [lengths[-1], broken]
 
 
 class OutputSink:
@@ -291,6 +401,8 @@ class OutputSink:
         self.energy = run.scene["output"]["energy"]
         if self.energy:
             columns += ["kinetic_energy", "strain_energy"]
+        if run.crack is not None:
+            columns += ["crack_length", "broken_bonds"]
         self.history = History(comm, os.path.join(outdir, "history.csv"), columns)
         self.field_names = run.scene["output"]["fields"]
         self.writer = None
@@ -300,17 +412,18 @@ class OutputSink:
 
     def observe(self, snapshot, kinds):
         run = self.run
-        fields = snapshot.fields()
         if "history" in kinds:
             with run.stages("History"):
-                values = list(run.probes.sample(fields))
+                values = list(run.probes.sample(snapshot))
                 if self.energy:
                     local = np.array(snapshot.local_energies())
                     values += list(run.comm.allreduce(local))
+                if run.crack is not None:
+                    values += run.crack.measure(snapshot.t)
                 self.history.record(snapshot.t, values)
         if "fields" in kinds and self.writer is not None:
             with run.stages("Output"):
-                self.writer.write(snapshot.t, {name: fields[name] for name in self.field_names})
+                self.writer.write(snapshot.t, snapshot.fields(self.field_names))
 
     def close(self):
         self.history.close()

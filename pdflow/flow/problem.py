@@ -10,7 +10,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
-from pdflow.flow.assembly import FlowMatrices, side_nodes
+from pdflow.flow.assembly import FlowMatrices, add_point_source, side_nodes
 from pdflow.flow.theta import ThetaStep
 
 
@@ -44,12 +44,37 @@ class FlowProblem:
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))
         self.p.assemble()
-        self.sources = None
+        self.sources = [(source["start"], self.point_source(source))
+                        for source in flow_scene["sources"]]
+        self.q = self.da.createGlobalVec()
+        self._active = None
         self.force_vec = grid.da_vector.createGlobalVec()
 
-    def step(self, u_now, u_previous):
-        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1}."""
-        return self.solver.step(self.p, self.sources, u_now, u_previous)
+    def point_source(self, source):
+        """Nodal source vector of a constant point injection (volume rate per thickness)."""
+        q = self.da.createGlobalVec()
+        q.set(0.0)
+        add_point_source(q, self.da, self.grid.dx, (0.0, 0.0), source["at"], source["rate"],
+                         "bilinear")
+        return q
+
+    def source_vector(self, t):
+        """The sum of the sources switched on by time t, or None if there are none."""
+        active = tuple(start <= t for start, _ in self.sources)
+        if not any(active):
+            return None
+        if active != self._active:
+            self.q.set(0.0)
+            for on, (_, q) in zip(active, self.sources):
+                if on:
+                    self.q.axpy(1.0, q)
+            self._active = active
+        return self.q
+
+    def step(self, u_now, u_previous, t):
+        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1}, with the
+        sources active over the step ending at t."""
+        return self.solver.step(self.p, self.source_vector(t), u_now, u_previous)
 
     def pressure(self):
         """Owned pressure as a [j, i] view."""
@@ -67,5 +92,7 @@ class FlowProblem:
     def destroy(self):
         self.solver.destroy()
         self.matrices.destroy()
-        for obj in (self.p, self.force_vec, self.da):
+        for _, q in self.sources:
+            q.destroy()
+        for obj in (self.p, self.q, self.force_vec, self.da):
             obj.destroy()

@@ -152,3 +152,41 @@ def classical_energy_density(material, eps_xx, eps_yy, eps_xy):
     trace = eps_xx + eps_yy
     return (0.5 * material.lame_lambda * trace ** 2
             + material.shear * (eps_xx ** 2 + eps_yy ** 2 + 2.0 * eps_xy ** 2))
+
+
+def bond_stretch(u, family, owned, k):
+    """s = e / |xi| of the bonds of offset k at the owned points (Eq. 2.15)."""
+    _, _, _, e, _ = bond_geometry(u, family, owned, k)
+    return e / family.lengths[k]
+
+
+def break_bonds(u, vol, family, owned, bonds, critical_stretch, breakable=None):
+    """Break, for good, every intact bond whose stretch reaches s_c (Eq. 2.25); in place.
+
+    ``bonds`` and ``breakable`` are (K, ny_l, nx_l) uint8 arrays over the owned points (1:
+    intact / may break). A bond and its reverse see the same stretch bit for bit (the
+    extension is symmetric in i and j), so the owners of its two ends agree without talking.
+    Returns the number of bonds broken now at the owned points.
+    """
+    broken = 0
+    for k in range(family.size):
+        nb = shifted(owned, family.offsets[k])
+        over = (bond_stretch(u, family, owned, k) >= critical_stretch) & (vol[nb] > 0.0)
+        over &= bonds[k].astype(bool)
+        if breakable is not None:
+            over &= breakable[k].astype(bool)
+        bonds[k][over] = 0
+        broken += int(over.sum())
+    return broken
+
+
+def damage(vol, family, owned, bonds):
+    """phi = 1 - sum w rho V / sum w V over the family (Eq. 2.26); 0 where nothing broke."""
+    intact = np.zeros(vol[owned].shape)
+    total = np.zeros(vol[owned].shape)
+    for k in range(family.size):
+        nb = shifted(owned, family.offsets[k])
+        w = family.factors[k] * vol[nb]
+        total += w
+        intact += w * bonds[k]
+    return 1.0 - intact / total

@@ -15,8 +15,10 @@ from pdflow.peridynamics import osb
 class Solid:
     """Family, material, point volumes and weighted volumes of one rank, with work vectors."""
 
-    def __init__(self, grid, family, material, boundary_kinds):
+    def __init__(self, grid, family, material, boundary_kinds, bonds=None):
         self.grid, self.family, self.material = grid, family, material
+        self.bonds = bonds                     # a fracture.BondState, or None: no breaking
+        self.broken_total = 0
         self.kinds = dict(boundary_kinds)
         self.vol = boundaries.point_volumes(grid, self.kinds)
         self.u_local = grid.da_vector.createLocalVec()
@@ -42,29 +44,50 @@ class Solid:
         boundaries.fill_vector_frame(u, self.grid, self.kinds)
         return u
 
-    def dilatation(self, u_ghosted, bonds=None):
+    @property
+    def intact(self):
+        """Bond flags (K, ny_l, nx_l), or None when nothing can break."""
+        return None if self.bonds is None else self.bonds.intact
+
+    def dilatation(self, u_ghosted):
         return osb.dilatation(u_ghosted, self.vol, self.m_owned, self.family, self.grid.owned,
-                              bonds)
+                              self.intact)
 
-    def force(self, u_global, pressure=None, alpha=0.0, bonds=None):
-        """Internal force density (N/m^3) at the owned points for displacement ``u_global``."""
+    def break_bonds(self, u_ghosted):
+        """Eq. 2.25 at the current displacement, before the forces that follow from it."""
+        self.broken_total += osb.break_bonds(u_ghosted, self.vol, self.family, self.grid.owned,
+                                             self.bonds.intact, self.bonds.critical_stretch,
+                                             self.bonds.breakable)
+
+    def force(self, u_global, pressure=None, alpha=0.0):
+        """Internal force density (N/m^3) at the owned points for displacement ``u_global``;
+        with fracture, bonds past s_c break first."""
         u = self.ghosted_displacement(u_global)
-        self.theta = self.ghosted_scalar(self.dilatation(u, bonds))
+        if self.bonds is not None:
+            self.break_bonds(u)
+        self.theta = self.ghosted_scalar(self.dilatation(u))
         return osb.internal_force(u, self.vol, self.theta, self.inv_m, self.material,
-                                  self.family, self.grid.owned, pressure, alpha, bonds)
+                                  self.family, self.grid.owned, pressure, alpha, self.intact)
 
-    def strain_energy_density(self, u_global, bonds=None):
+    def damage(self):
+        """phi at the owned points (Eq. 2.26); zero everywhere without fracture."""
+        if self.bonds is None:
+            return np.zeros(self.m_owned.shape)
+        return osb.damage(self.vol, self.family, self.grid.owned, self.bonds.intact)
+
+    def strain_energy_density(self, u_global):
         """W at the owned points (Eq. 2.5)."""
         u = self.ghosted_displacement(u_global)
-        theta = self.dilatation(u, bonds)
+        theta = self.dilatation(u)
         return osb.strain_energy_density(u, self.vol, theta, self.m_owned, self.material,
-                                         self.family, self.grid.owned, bonds)
+                                         self.family, self.grid.owned, self.intact)
 
-    def strain_energy_density_of_last_force(self, bonds=None):
+    def strain_energy_density_of_last_force(self):
         """W at the displacement of the last ``force`` call, reusing its halo and dilatation."""
         u = self.grid.vector_array(self.u_local)
         return osb.strain_energy_density(u, self.vol, self.theta[self.grid.owned], self.m_owned,
-                                         self.material, self.family, self.grid.owned, bonds)
+                                         self.material, self.family, self.grid.owned,
+                                         self.intact)
 
     def destroy(self):
         for vec in (self.u_local, self.scalar_global, self.scalar_local):

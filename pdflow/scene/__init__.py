@@ -142,6 +142,10 @@ def check_dynamic(scene):
     for k, t in enumerate(scene["output"]["times"]):
         if t > t_end:
             raise SceneError(f"output.times[{k}] = {t:g} s: must lie in [0, t_end = {t_end:g}] s")
+    for key in ("damage_map_times", "pressure_map_times"):
+        for t in scene["output"][key]:
+            if not any(abs(t - s) <= 1e-9 * max(t, 1e-30) for s in scene["output"]["times"]):
+                raise SceneError(f"output.{key}: {t:g} s is not one of output.times")
     dom = scene["domain"]
     names = []
     for k, probe in enumerate(scene["probes"]):
@@ -163,8 +167,12 @@ def check_dynamic(scene):
         if result["type"] == "consolidation-error":
             check_consolidation(scene, k)
     check_flow(scene)
+    check_fracture(scene)
     for k, load in enumerate(scene["loads"]):
-        if load["type"] == "traction" and load["from"] >= load["to"]:
+        if load["type"] == "crack-pressure" and not 0.0 < load["y"] < dom["height"]:
+            raise SceneError(f"loads[{k}].y = {load['y']:g} m: the crack line must lie inside "
+                             f"the domain, in (0, {dom['height']:g}) m")
+        if load["type"] in ("traction", "crack-pressure") and load["from"] >= load["to"]:
             raise SceneError(f"loads[{k}]: from = {load['from']:g} m must be below "
                              f"to = {load['to']:g} m")
 
@@ -180,6 +188,10 @@ def check_flow(scene):
         if "pressure" in scene["output"]["fields"]:
             raise SceneError("output.fields lists pressure, but the scene has no flow section")
         return
+    for k, source in enumerate(flow["sources"]):
+        x, y = source["at"]
+        if not (0.0 <= x <= scene["domain"]["width"] and 0.0 <= y <= scene["domain"]["height"]):
+            raise SceneError(f"flow.sources[{k}].at = [{x:g}, {y:g}] m: must lie in the domain")
     if flow["storage"] == "given" and not flow["storage_value"] > 0.0:
         raise SceneError("flow.storage = given needs flow.storage_value > 0 (1/Pa)")
     from pdflow.flow.properties import storage_coefficient
@@ -188,6 +200,33 @@ def check_flow(scene):
         raise SceneError(f"flow.storage = {flow['storage']} gives S = {S:.4g} 1/Pa for "
                          f"biot = {flow['biot']:g}, porosity = {flow['porosity']:g}: it must be "
                          "positive (choose storage: biot, or a given storage_value)")
+
+
+def check_fracture(scene):
+    """Crack lines inside the body; damage needs fracture; crack-face loads need a crack."""
+    fracture, dom = scene["fracture"], scene["domain"]
+    wants_damage = "damage" in scene["output"]["fields"] or \
+        any(p["field"] == "damage" for p in scene["probes"])
+    if fracture is None:
+        if wants_damage:
+            raise SceneError("damage is asked for (output.fields or probes), but the scene has "
+                             "no fracture section")
+        return
+    for name in ("crack_path", "initial_crack"):
+        part = fracture[name]
+        if part is not None and not 0.0 < part["y"] < dom["height"]:
+            raise SceneError(f"fracture.{name}.y = {part['y']:g} m: must lie inside the "
+                             f"domain, in (0, {dom['height']:g}) m")
+    crack = fracture["initial_crack"]
+    if crack is not None and not (crack["from"] < crack["to"] and crack["to"] <= dom["width"]):
+        raise SceneError(f"fracture.initial_crack: from = {crack['from']:g} m must be below "
+                         f"to = {crack['to']:g} m <= domain.width = {dom['width']:g} m")
+    if not fracture["c1"] < fracture["c2"]:
+        raise SceneError(f"fracture.c1 = {fracture['c1']:g} must be below "
+                         f"fracture.c2 = {fracture['c2']:g}")
+    if fracture["crack_path"] is None and fracture["initial_crack"] is None:
+        raise SceneError("fracture needs a crack_path or an initial_crack: the crack length "
+                         "is measured along that line")
 
 
 def check_consolidation(scene, k):

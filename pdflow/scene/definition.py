@@ -11,8 +11,8 @@ from pdflow.scene.schema import (Choice, Flag, ListOf, Number, NumberOr, Section
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "symmetry", "clamped")
-POINT_FIELDS = ("u_x", "u_y", "v_x", "v_y", "dilatation", "pressure")
-FIELD_OUTPUTS = ("displacement", "velocity", "dilatation", "pressure")
+POINT_FIELDS = ("u_x", "u_y", "v_x", "v_y", "dilatation", "pressure", "damage")
+FIELD_OUTPUTS = ("displacement", "velocity", "dilatation", "pressure", "damage")
 
 length = Number(unit="m", low=0.0, low_open=True)
 time_instant = Number(unit="s", low=0.0)
@@ -55,7 +55,16 @@ BODY_FORCE = Section({
     "start": Number(default=0.0, unit="s", low=0.0),
 })
 
-LOADS = ListOf(Tagged({"traction": TRACTION, "body-force": BODY_FORCE}), default=[])
+CRACK_PRESSURE = Section({
+    "y": coordinate,
+    "value": Number(unit="Pa", doc="pressure on both faces of the crack at y (> 0 opens)"),
+    "from": Number(default=0.0, unit="m"),
+    "to": Number(unit="m"),
+    "start": Number(default=0.0, unit="s", low=0.0),
+}, doc="applied to the point rows within delta of each face, as a body force")
+
+LOADS = ListOf(Tagged({"traction": TRACTION, "body-force": BODY_FORCE,
+                       "crack-pressure": CRACK_PRESSURE}), default=[])
 
 GAUSSIAN_VELOCITY = Section({
     "amplitude": Vector(2, Number(unit="m/s")),
@@ -76,6 +85,10 @@ TIME = Section({
 OUTPUT = Section({
     "times": ListOf(time_instant, default=[], doc="times at which fields are written"),
     "fields": ListOf(Choice(FIELD_OUTPUTS), default=["displacement", "velocity"]),
+    "damage_map_times": ListOf(time_instant, default=[], doc="subset of times for the damage "
+                                                           "maps (default: all)"),
+    "pressure_map_times": ListOf(time_instant, default=[], doc="subset of times for the "
+                                                               "pressure maps (default: all)"),
     "history_every": Number(default=1, unit="steps", low=1, integer=True),
     "energy": Flag(default=False, doc="kinetic and strain energy in the history (one more "
                                       "pass over the bonds each history step)"),
@@ -106,7 +119,36 @@ FLOW = Section({
     "boundaries": Section({side: Choice(FLOW_SIDE_KINDS, default="impermeable")
                            for side in SIDES}),
     "drained_pressure": Number(default=0.0, unit="Pa", doc="p on drained sides"),
+    "sources": ListOf(Section({
+        "at": Vector(2, coordinate),
+        "rate": Number(unit="m^2/s", doc="volume rate per unit thickness, constant"),
+        "start": Number(default=0.0, unit="s", low=0.0),
+    }), default=[]),
 }, optional=True, doc="pore fluid; a scene without it is dry and builds no flow solver")
+
+FRACTURE = Section({
+    "G_c": Number(unit="J/m^2", low=0.0, low_open=True, doc="critical energy release rate"),
+    "critical_stretch": Choice(("consistent", "printed"), default="consistent",
+                               doc="Eq. 2.24 with the 2D constants (paper-notes 2.3-2.4) "
+                                   "or as printed"),
+    "crack_path": Section({"y": coordinate}, optional=True,
+                          doc="bonds may break only where they cross the line y"),
+    "initial_crack": Section({"y": coordinate, "from": coordinate, "to": coordinate},
+                             optional=True, doc="bonds across y with midpoint x in [from, to] "
+                                                "are broken at t = 0"),
+    "crack_threshold": Number(default=0.5, unit="-", low=0.0, high=1.0, low_open=True,
+                              doc="a column is cracked when this share of the bonds across "
+                                  "the crack line there is broken"),
+    "c1": Number(default=0.25, unit="-", low=0.0, high=1.0,
+                 doc="reservoir where element damage <= c1 (reconstruction)"),
+    "c2": Number(default=0.35, unit="-", low=0.0, high=1.0,
+                 doc="fracture where element damage >= c2 (reconstruction)"),
+    "permeability_law": Choice(("cubic", "transmissivity"), default="cubic",
+                               doc="k_f = a^2/12, or a^3/(12 dx)"),
+    "flow_update_every": Number(default=1, unit="steps", low=1, integer=True,
+                                doc="how often the fractured elements' properties follow "
+                                    "damage and aperture"),
+}, optional=True, doc="bond breaking; a scene without it builds no breaking")
 
 PROBE = Section({
     "name": Text(),
@@ -144,6 +186,7 @@ SCENE = Section({
     "grid": GRID,
     "material": MATERIAL,
     "flow": FLOW,
+    "fracture": FRACTURE,
     "boundaries": BOUNDARIES,
     "loads": LOADS,
     "initial": INITIAL,

@@ -1,0 +1,122 @@
+"""PNG figures of the forerunning-fracture runs (paper section 6): field maps at chosen times
+(Figs. 6.1-6.5) and crack length against time (Fig. 6.6).
+
+Rank 0 only, matplotlib with the Agg backend; the callers pass arrays they gathered or read
+back from HDF5. Each function saves the PNG and returns the (closed) figure, so a caller or
+a test can inspect its panels and artists.
+"""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+# Width of one field-map figure [in]; panel heights follow the specimen's aspect ratio.
+MAP_WIDTH = 8.0
+
+
+def time_label(t):
+    """A time as the paper prints it, e.g. 2.77e-4 -> '2.77 x 10^-4 s' in mathtext."""
+    if t == 0.0:
+        return "0 s"
+    exponent = int(np.floor(np.log10(abs(t))))
+    mantissa = t / 10.0 ** exponent
+    return rf"${mantissa:.3g}\times10^{{{exponent}}}$ s"
+
+
+def time_series(fields_by_time):
+    """(time, field) pairs from a mapping time -> field or a sequence of pairs."""
+    items = fields_by_time.items() if hasattr(fields_by_time, "items") else fields_by_time
+    return [(float(t), np.ma.masked_invalid(np.asarray(f, dtype=float))) for t, f in items]
+
+
+def plot_field_maps(path, x, y, fields_by_time, label, cmap, vmin=None, vmax=None):
+    """One panel per time (top to bottom) of a 2D field on the point grid, each titled with
+    its time, equal aspect, one shared colorbar; the form of the paper's Figs. 6.1, 6.2, 6.4
+    (damage, pass vmin=0, vmax=1) and 6.3, 6.5 (pore pressure).
+
+    ``x`` (nx), ``y`` (ny): point coordinates (cell centres); each field (ny, nx), row j at
+    y[j]. Unset limits span all panels, so that one colorbar reads every panel.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    series = time_series(fields_by_time)
+    if not series:
+        raise ValueError("plot_field_maps needs at least one field")
+    for t, field in series:
+        if field.shape != (y.size, x.size):
+            raise ValueError(f"field at t = {t} has shape {field.shape}, expected "
+                             f"(ny, nx) = {(y.size, x.size)}")
+    vmin = min(float(f.min()) for _, f in series) if vmin is None else vmin
+    vmax = max(float(f.max()) for _, f in series) if vmax is None else vmax
+    aspect = np.ptp(y) / max(np.ptp(x), np.finfo(float).tiny)
+    # Room for a title above each panel and the shared colorbar at the right.
+    panel_height = 0.78 * MAP_WIDTH * aspect + 0.55
+    name = label.split(" [")[0]      # the titles name the field; its unit is on the colorbar
+    fig, axes = plt.subplots(len(series), 1, figsize=(MAP_WIDTH, panel_height * len(series)),
+                             squeeze=False, sharex=True, layout="constrained")
+    for ax, (t, field) in zip(axes[:, 0], series):
+        # shading="nearest": x and y are the points, each owns the cell around it.
+        mesh = ax.pcolormesh(x, y, field, cmap=cmap, vmin=vmin, vmax=vmax, shading="nearest",
+                             rasterized=True)
+        ax.set_aspect("equal")
+        ax.set_title(f"{name} at {time_label(t)}", fontsize="medium")
+        ax.set_ylabel("y [m]")
+    axes[-1, 0].set_xlabel("x [m]")
+    colorbar = fig.colorbar(mesh, ax=axes[:, 0].tolist(), label=label, shrink=0.9)
+    colorbar.formatter.set_powerlimits((-3, 4))     # pressures in MPa read as x 10^6
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return fig
+
+
+def length_at(times, lengths, instants):
+    """The recorded crack length at each instant: the last record at or before it (the
+    length is a staircase), the first record for instants before the record starts."""
+    index = np.searchsorted(times, instants, side="right") - 1
+    return lengths[np.clip(index, 0, len(lengths) - 1)]
+
+
+def plot_crack_lengths(path, cases):
+    """Crack length of the half model against time for several cases in one panel (the
+    paper's Fig. 6.6).
+
+    Each case: {label, times, lengths, events, marks}. The length is drawn as a staircase
+    (it changes in column jumps); forerunning events (dicts with ``time``, optionally
+    ``zone_end``) are open circles on the curve, with a dotted line up to the far end of the
+    detached zone when it is given; ``marks`` (e.g. the times of the damage maps) are solid
+    dots. Artists carry gids '<label>:length', ':events', ':zones', ':marks'.
+    """
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    event_legend = "forerunning event"     # one legend entry for all cases' events
+    for k, case in enumerate(cases):
+        color = f"C{k}"
+        label = case["label"]
+        times = np.asarray(case["times"], dtype=float)
+        lengths = np.asarray(case["lengths"], dtype=float)
+        ax.plot(times, lengths, color=color, drawstyle="steps-post", label=label,
+                gid=f"{label}:length")
+        events = case.get("events") or []
+        if events:
+            t_event = np.array([e["time"] for e in events])
+            at_event = length_at(times, lengths, t_event)
+            ax.plot(t_event, at_event, "o", mfc="none", mec=color, ms=8, mew=1.5,
+                    gid=f"{label}:events", label=event_legend)
+            event_legend = None
+            for e, tip in zip(events, at_event):
+                if e.get("zone_end") is not None:
+                    ax.plot([e["time"], e["time"]], [tip, e["zone_end"]], ":", color=color,
+                            lw=1.2, gid=f"{label}:zones")
+        marks = np.asarray(case.get("marks") or [], dtype=float)
+        if marks.size:
+            ax.plot(marks, length_at(times, lengths, marks), "o", color=color, ms=6,
+                    gid=f"{label}:marks")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("crack length (half model) [m]")
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return fig

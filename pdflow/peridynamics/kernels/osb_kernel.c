@@ -1,0 +1,325 @@
+/* Compiled OSB-PD kernel: the same sums as pdflow/peridynamics/osb.py, in the same order.
+ *
+ * Plain C with no Python or numpy headers; the Python side (osb_fast.py) loads it with ctypes.
+ * Layout (see osb.py): ghosted arrays indexed [j, i], x fastest, `row` points per row, vectors
+ * interleaved (u_x, u_y); the owned block starts at (j0, i0) and is ny x nx; bond flags are
+ * uint8 (K, ny, nx) over the owned points; owned outputs are (ny, nx) or (ny, nx, 2).
+ *
+ * Loop order, for speed (shared/notes/performance.md): owned rows outside, offsets k in the
+ * middle, a contiguous row of points inside. The inner loops are branch-free so that they
+ * vectorise (this needs -fno-math-errno for sqrt); the output row stays in cache across the K
+ * offsets and the neighbour rows are reused by the next owned row. Per point the offsets are
+ * summed in the order k = 0 .. K-1, as in the reference.
+ */
+
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Bumped whenever a signature below changes, so that Python refuses a stale library. */
+#define PD_ABI_VERSION 1
+
+int pd_abi_version(void) { return PD_ABI_VERSION; }
+
+typedef struct {
+    ptrdiff_t row;     /* points per row of the ghosted arrays */
+    ptrdiff_t j0, i0;  /* first owned row and column in the ghosted arrays */
+    ptrdiff_t ny, nx;  /* owned rows and columns */
+} pd_block;
+
+typedef struct {
+    ptrdiff_t size;          /* K */
+    const int64_t *offsets;  /* (K, 2): di, dj */
+    const double *lengths;   /* |xi_k| */
+    const double *factors;   /* beta_k */
+    double dx;
+} pd_family;
+
+/* One offset k seen from one owned row jj: reference geometry and the rows it touches. */
+typedef struct {
+    double xi_x, xi_y, r, r_third, beta;
+    ptrdiff_t here, there;   /* ghosted point index of the row's first point and its neighbour */
+} pd_bond_row;
+
+static pd_bond_row bond_row(const pd_block *b, const pd_family *f, ptrdiff_t k, ptrdiff_t jj)
+{
+    const ptrdiff_t di = (ptrdiff_t)f->offsets[2 * k], dj = (ptrdiff_t)f->offsets[2 * k + 1];
+    pd_bond_row s;
+    s.xi_x = (double)di * f->dx;
+    s.xi_y = (double)dj * f->dx;
+    s.r = f->lengths[k];
+    s.r_third = f->lengths[k] / 3.0;
+    s.beta = f->factors[k];
+    s.here = (b->j0 + jj) * b->row + b->i0;
+    s.there = s.here + dj * b->row + di;
+    return s;
+}
+
+/* e = |Y| - |xi| as (2 xi.eta + eta.eta) / (|Y| + |xi|): no cancellation at small strain. */
+static inline double extension(double xi_x, double xi_y, double r, double eta_x, double eta_y,
+                               double *y_x, double *y_y, double *y)
+{
+    *y_x = xi_x + eta_x;
+    *y_y = xi_y + eta_y;
+    *y = sqrt(*y_x * *y_x + *y_y * *y_y);
+    return (2.0 * (xi_x * eta_x + xi_y * eta_y) + eta_x * eta_x + eta_y * eta_y) / (*y + r);
+}
+
+static inline double extension_at(const double *restrict u, const double *restrict u_nb,
+                                  ptrdiff_t i, const pd_bond_row *s,
+                                  double *y_x, double *y_y, double *y)
+{
+    return extension(s->xi_x, s->xi_y, s->r, u_nb[2 * i] - u[2 * i],
+                     u_nb[2 * i + 1] - u[2 * i + 1], y_x, y_y, y);
+}
+
+/* ---- dilatation, optionally fused with bond breaking ------------------------------------ */
+
+/* theta_row += beta V_j [rho] |xi| e over one row. `bond` may be NULL (all intact). */
+static inline void dilatation_row(const double *restrict u, const double *restrict vol,
+                                  const uint8_t *restrict bond, const pd_bond_row *s,
+                                  ptrdiff_t n, double *restrict theta)
+{
+    const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there, *v_nb = vol + s->there;
+    for (ptrdiff_t i = 0; i < n; ++i) {
+        double y_x, y_y, y;
+        const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
+        const double w = bond ? s->beta * v_nb[i] * bond[i] : s->beta * v_nb[i];
+        theta[i] += w * s->r * e;
+    }
+}
+
+/* Break the intact, breakable bonds to material whose stretch e/|xi| reaches s_c, then add
+ * the intact ones to theta_row (NULL: break only). `breakable` may be NULL (all may break).
+ * Returns the bonds broken in this row. */
+static inline int64_t break_row(const double *restrict u, const double *restrict vol,
+                                uint8_t *restrict bond, const uint8_t *restrict breakable,
+                                double critical_stretch, const pd_bond_row *s, ptrdiff_t n,
+                                double *restrict theta)
+{
+    const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there, *v_nb = vol + s->there;
+    int64_t broken = 0;
+    for (ptrdiff_t i = 0; i < n; ++i) {
+        double y_x, y_y, y;
+        const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
+        /* uint8 arithmetic rather than a conditional, so that the loop vectorises */
+        const uint8_t may_break = breakable ? breakable[i] != 0 : 1;
+        const uint8_t over = (uint8_t)((e / s->r >= critical_stretch) & (v_nb[i] > 0.0)
+                                       & (bond[i] != 0) & may_break);
+        const uint8_t intact = bond[i] * (uint8_t)(1 - over);
+        bond[i] = intact;
+        broken += over;
+        if (theta)
+            theta[i] += s->beta * v_nb[i] * intact * s->r * e;
+    }
+    return broken;
+}
+
+/* The four specialisations of break_row, so that no inner loop tests a NULL pointer. */
+static int64_t break_row_any(const double *u, const double *vol, uint8_t *bond,
+                             const uint8_t *breakable, double critical_stretch,
+                             const pd_bond_row *s, ptrdiff_t n, double *theta)
+{
+    if (breakable && theta)
+        return break_row(u, vol, bond, breakable, critical_stretch, s, n, theta);
+    if (breakable)
+        return break_row(u, vol, bond, breakable, critical_stretch, s, n, NULL);
+    if (theta)
+        return break_row(u, vol, bond, NULL, critical_stretch, s, n, theta);
+    return break_row(u, vol, bond, NULL, critical_stretch, s, n, NULL);
+}
+
+static void zero(double *restrict a, ptrdiff_t n)
+{
+    for (ptrdiff_t i = 0; i < n; ++i)
+        a[i] = 0.0;
+}
+
+/* theta = (2/m) sum beta V [rho] |xi| e (Eq. 2.6) at the owned points. */
+void pd_dilatation(const pd_block *b, const pd_family *f, const double *u, const double *vol,
+                   const double *m, const uint8_t *bonds, double *theta)
+{
+    const ptrdiff_t per_offset = b->ny * b->nx;
+    for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
+        double *t = theta + jj * b->nx;
+        const double *m_row = m + jj * b->nx;
+        zero(t, b->nx);
+        for (ptrdiff_t k = 0; k < f->size; ++k) {
+            const pd_bond_row s = bond_row(b, f, k, jj);
+            const uint8_t *bond = bonds ? bonds + k * per_offset + jj * b->nx : NULL;
+            if (bond)
+                dilatation_row(u, vol, bond, &s, b->nx, t);
+            else
+                dilatation_row(u, vol, NULL, &s, b->nx, t);
+        }
+        for (ptrdiff_t i = 0; i < b->nx; ++i)
+            t[i] = 2.0 * t[i] / m_row[i];
+    }
+}
+
+/* Break bonds (osb.break_bonds) and, if theta is not NULL, compute the dilatation over the
+ * bonds left intact in the same pass. Returns the number of bonds broken now. */
+int64_t pd_break_bonds(const pd_block *b, const pd_family *f, const double *u,
+                       const double *vol, uint8_t *bonds, const uint8_t *breakable,
+                       double critical_stretch, const double *m, double *theta)
+{
+    const ptrdiff_t per_offset = b->ny * b->nx;
+    int64_t broken = 0;
+    for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
+        double *t = theta ? theta + jj * b->nx : NULL;
+        if (t)
+            zero(t, b->nx);
+        for (ptrdiff_t k = 0; k < f->size; ++k) {
+            const pd_bond_row s = bond_row(b, f, k, jj);
+            uint8_t *bond = bonds + k * per_offset + jj * b->nx;
+            const uint8_t *may = breakable ? breakable + k * per_offset + jj * b->nx : NULL;
+            broken += break_row_any(u, vol, bond, may, critical_stretch, &s, b->nx, t);
+        }
+        if (t)
+            for (ptrdiff_t i = 0; i < b->nx; ++i)
+                t[i] = 2.0 * t[i] / m[jj * b->nx + i];
+    }
+    return broken;
+}
+
+/* ---- internal force --------------------------------------------------------------------- */
+
+/* Constants of the force state t = beta (A |xi| + B (e - theta |xi| / 3)) (osb.py). */
+typedef struct {
+    double volumetric;  /* 2 (kappa - mu/3): A = (volumetric theta - pressure_factor p) / m */
+    double pressure;    /* 2 alpha */
+    double deviatoric;  /* 8 mu: B = deviatoric / m */
+} pd_force_constants;
+
+/* f_row += sum over one offset of beta V [rho] (t_ij + t_ji) Y / |Y|. `p` and `bond` may be
+ * NULL (no pore pressure, all intact). */
+static inline void force_row(const double *restrict u, const double *restrict vol,
+                             const double *restrict theta, const double *restrict inv_m,
+                             const double *restrict p, const uint8_t *restrict bond,
+                             const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
+                             double *restrict force)
+{
+    const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there;
+    const double *th_i = theta + s->here, *th_j = theta + s->there;
+    const double *im_i = inv_m + s->here, *im_j = inv_m + s->there;
+    const double *p_i = p ? p + s->here : NULL, *p_j = p ? p + s->there : NULL;
+    const double *v_nb = vol + s->there;
+    for (ptrdiff_t i = 0; i < n; ++i) {
+        double y_x, y_y, y;
+        const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
+        const double vol_i = p ? c->volumetric * th_i[i] - c->pressure * p_i[i]
+                               : c->volumetric * th_i[i];
+        const double vol_j = p ? c->volumetric * th_j[i] - c->pressure * p_j[i]
+                               : c->volumetric * th_j[i];
+        const double t_ij = vol_i * im_i[i] * s->r
+                            + c->deviatoric * im_i[i] * (e - th_i[i] * s->r_third);
+        const double t_ji = vol_j * im_j[i] * s->r
+                            + c->deviatoric * im_j[i] * (e - th_j[i] * s->r_third);
+        const double w = bond ? s->beta * v_nb[i] * bond[i] : s->beta * v_nb[i];
+        const double magnitude = w * (t_ij + t_ji) / y;
+        force[2 * i] += magnitude * y_x;
+        force[2 * i + 1] += magnitude * y_y;
+    }
+}
+
+/* The four specialisations of force_row, so that no inner loop tests a NULL pointer. */
+static void force_row_any(const double *u, const double *vol, const double *theta,
+                          const double *inv_m, const double *p, const uint8_t *bond,
+                          const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
+                          double *force)
+{
+    if (p && bond)
+        force_row(u, vol, theta, inv_m, p, bond, c, s, n, force);
+    else if (p)
+        force_row(u, vol, theta, inv_m, p, NULL, c, s, n, force);
+    else if (bond)
+        force_row(u, vol, theta, inv_m, NULL, bond, c, s, n, force);
+    else
+        force_row(u, vol, theta, inv_m, NULL, NULL, c, s, n, force);
+}
+
+/* Force density f_i = sum_j (t_ij + t_ji) M_ij V_j (Eqs. 2.1, 2.12-2.14). theta, inv_m and
+ * pressure (NULL: none) are ghosted; force is (ny, nx, 2). */
+void pd_internal_force(const pd_block *b, const pd_family *f, const double *u,
+                       const double *vol, const double *theta, const double *inv_m,
+                       const double *pressure, double bulk, double shear, double alpha,
+                       const uint8_t *bonds, double *force)
+{
+    const pd_force_constants c = {2.0 * (bulk - shear / 3.0), 2.0 * alpha, 8.0 * shear};
+    const ptrdiff_t per_offset = b->ny * b->nx;
+    for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
+        double *f_row = force + 2 * jj * b->nx;
+        zero(f_row, 2 * b->nx);
+        for (ptrdiff_t k = 0; k < f->size; ++k) {
+            const pd_bond_row s = bond_row(b, f, k, jj);
+            const uint8_t *bond = bonds ? bonds + k * per_offset + jj * b->nx : NULL;
+            force_row_any(u, vol, theta, inv_m, pressure, bond, &c, &s, b->nx, f_row);
+        }
+    }
+}
+
+/* ---- strain energy density and damage (output only) ------------------------------------ */
+
+static inline void deviatoric_row(const double *restrict u, const double *restrict vol,
+                                  const uint8_t *restrict bond, const double *restrict theta,
+                                  const pd_bond_row *s, ptrdiff_t n, double *restrict dev)
+{
+    const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there, *v_nb = vol + s->there;
+    for (ptrdiff_t i = 0; i < n; ++i) {
+        double y_x, y_y, y;
+        const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
+        const double e_d = e - theta[i] * s->r_third;
+        const double w = bond ? s->beta * v_nb[i] * bond[i] : s->beta * v_nb[i];
+        dev[i] += w * e_d * e_d;
+    }
+}
+
+/* W = k' theta^2 / 2 + (gamma / 2) sum beta V e_d^2 (Eq. 2.5); theta and m are owned. */
+void pd_strain_energy_density(const pd_block *b, const pd_family *f, const double *u,
+                              const double *vol, const double *theta, const double *m,
+                              double bulk, double shear, const uint8_t *bonds, double *energy)
+{
+    const double k_prime = bulk + shear / 9.0;
+    const ptrdiff_t per_offset = b->ny * b->nx;
+    for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
+        double *w_row = energy + jj * b->nx;
+        const double *th = theta + jj * b->nx, *m_row = m + jj * b->nx;
+        zero(w_row, b->nx);
+        for (ptrdiff_t k = 0; k < f->size; ++k) {
+            const pd_bond_row s = bond_row(b, f, k, jj);
+            const uint8_t *bond = bonds ? bonds + k * per_offset + jj * b->nx : NULL;
+            if (bond)
+                deviatoric_row(u, vol, bond, th, &s, b->nx, w_row);
+            else
+                deviatoric_row(u, vol, NULL, th, &s, b->nx, w_row);
+        }
+        for (ptrdiff_t i = 0; i < b->nx; ++i) {
+            const double gamma = 8.0 * shear / m_row[i];
+            w_row[i] = 0.5 * k_prime * th[i] * th[i] + 0.5 * gamma * w_row[i];
+        }
+    }
+}
+
+/* phi = 1 - sum beta V rho / sum beta V (Eq. 2.26). */
+void pd_damage(const pd_block *b, const pd_family *f, const double *vol, const uint8_t *bonds,
+               double *phi, double *total)
+{
+    const ptrdiff_t per_offset = b->ny * b->nx;
+    for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
+        double *intact = phi + jj * b->nx;
+        zero(intact, b->nx);
+        zero(total, b->nx);
+        for (ptrdiff_t k = 0; k < f->size; ++k) {
+            const pd_bond_row s = bond_row(b, f, k, jj);
+            const double *v_nb = vol + s.there;
+            const uint8_t *bond = bonds + k * per_offset + jj * b->nx;
+            for (ptrdiff_t i = 0; i < b->nx; ++i) {
+                const double w = s.beta * v_nb[i];
+                total[i] += w;
+                intact[i] += w * bond[i];
+            }
+        }
+        for (ptrdiff_t i = 0; i < b->nx; ++i)
+            intact[i] = 1.0 - intact[i] / total[i];
+    }
+}

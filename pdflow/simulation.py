@@ -330,8 +330,10 @@ class DynamicRun:
                                            (None, None))):
             wanted = out[f"{name}_map_times"] or output_times
             if name in out["fields"]:
-                maps = {t: read_field(h5, name, k) for k, t in enumerate(output_times)
-                        if any(abs(t - w) <= 1e-9 * max(w, 1e-30) for w in wanted)}
+                # outputs fall on whole steps: take the written time nearest each wanted one
+                nearest = sorted({int(np.argmin(np.abs(np.subtract(output_times, w))))
+                                  for w in wanted})
+                maps = {output_times[k]: read_field(h5, name, k) for k in nearest}
                 fracture_plots.plot_field_maps(os.path.join(outdir, f"{name}_maps.png"), x, y,
                                                maps, label, cmap, *limits)
 

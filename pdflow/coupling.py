@@ -85,7 +85,10 @@ class DamageToFlow:
         u_y = self.grid.vector_array(self.solid.u_local)[..., 1]
         aperture = domains.straddling_aperture(u_y, *self.offset, self.shape, g,
                                                self.straddles)
-        storage, mobility, biot = domains.element_properties(phi_e, aperture, self.props)
+        storage, mobility, biot, momentum_biot = domains.element_properties(phi_e, aperture,
+                                                                            self.props)
         m = self.flow.matrices
-        changed = (storage != m.storage) | (mobility != m.mobility) | (biot != m.biot)
-        return m.update(changed, storage=storage, mobility=mobility, biot=biot)
+        changed = (storage != m.storage) | (mobility != m.mobility) | (biot != m.biot) | \
+            (momentum_biot != m.momentum_biot)
+        return m.update(changed, storage=storage, mobility=mobility, biot=biot,
+                        momentum_biot=momentum_biot)

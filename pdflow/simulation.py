@@ -108,7 +108,7 @@ class DynamicRun:
                                            self.stages)
         else:
             self.flow = FlowProblem(self.grid, self.poro, scene["flow"], scene["boundaries"],
-                                    self.dt)
+                                    self.dt, fractured=scene["fracture"] is not None)
             self.model = StaggeredPoroelastic(self.grid, self.solid, self.loads, self.dt,
                                               self.stages, self.flow, self.damage_to_flow())
         self.probes = Probes(comm, self.grid, scene["probes"])

@@ -159,13 +159,14 @@ def test_fracture_permeability_follows_the_cubic_law():
                                  viscosity=1e-3, dx=0.0025)
     phi = np.array([0.0, 0.30, 0.40])
     aperture = np.array([1e-4, 1e-4, 1e-4])
-    storage, mobility, biot = domains.element_properties(phi, aperture, props)
+    storage, mobility, biot, momentum_biot = domains.element_properties(phi, aperture, props)
     k_f = 1e-8 / 12.0
     assert mobility[0] == pytest.approx(1e-12 / 1e-3)                 # reservoir
     assert mobility[1] == pytest.approx((0.5 * 1e-12 + 0.5 * k_f) / 1e-3)   # transition
     assert mobility[2] == pytest.approx(k_f / 1e-3)                   # fracture: a^2 / 12
-    assert biot[2] == 0.0 and biot[1] == pytest.approx(1.0)           # no coupling in fracture
+    assert biot[2] == 0.0 and biot[1] == pytest.approx(1.0)           # no Q^T in fracture
+    assert momentum_biot[2] == 1.0             # but the crack's fluid still loads its faces
     assert storage[2] == pytest.approx(1 / 2.2e9)
     transmissive = domains.FractureFlow(**{**props.__dict__, "permeability_law": "transmissivity"})
-    _, mobility_t, _ = domains.element_properties(phi, aperture, transmissive)
+    _, mobility_t, _, _ = domains.element_properties(phi, aperture, transmissive)
     assert mobility_t[2] == pytest.approx(1e-12 / (12 * 0.0025) / 1e-3)

@@ -124,7 +124,8 @@ class FlowMatrices:
     knows to rebuild its system matrix.
     """
 
-    def __init__(self, da_p, da_u, dx, storage, mobility, biot, mirror=None):
+    def __init__(self, da_p, da_u, dx, storage, mobility, biot, mirror=None,
+                 momentum_biot=None):
         if da_p.getSizes() != da_u.getSizes() or da_p.getRanges() != da_u.getRanges():
             raise ValueError("da_p and da_u need the same sizes and ownership ranges")
         self.da_p, self.da_u, self.dx = da_p, da_u, float(dx)
@@ -149,6 +150,12 @@ class FlowMatrices:
         self.storage = self._coefficient(storage)
         self.mobility = self._coefficient(mobility)
         self.biot = self._coefficient(biot)
+        self.Qm = None
+        if momentum_biot is not None:
+            self.Qm = _q1_matrix(da_p, 2)
+            self._terms["momentum_biot"] = (self.Qm, q1.coupling_matrix(self.dx).T, qt_signs,
+                                            rows, cols_u)
+            self.momentum_biot = self._coefficient(momentum_biot)
         self.revision = 0
         self.assemble()
         for mat, *_ in self._terms.values():
@@ -239,7 +246,12 @@ class FlowMatrices:
             mat.assemble()
         self.revision += 1
 
-    def update(self, changed, storage=None, mobility=None, biot=None):
+    def momentum_coupling(self):
+        """The matrix whose transpose gives the pressure's force on the solid: Qm where the
+        momentum row has its own Biot coefficients (fracture elements), else Qt itself."""
+        return self.Qt if self.Qm is None else self.Qm
+
+    def update(self, changed, storage=None, mobility=None, biot=None, momentum_biot=None):
         """Change the coefficients of the elements marked in ``changed`` (a boolean array
         of ``element_shape``) to the given arrays' values there (None: keep), by adding
         (new - old) K_e of those elements (and of the mirror elements that copy them) only.
@@ -252,7 +264,8 @@ class FlowMatrices:
         if n_changed == 0:
             return 0
         touched = changed.ravel()[self._source]
-        for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot)):
+        for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot),
+                            ("momentum_biot", momentum_biot)):
             if value is None:
                 continue
             old, new = getattr(self, name), self._coefficient(value)

@@ -6,8 +6,9 @@ reservoir where phi_e <= c1, fracture where phi_e >= c2, transition between, wit
 indicators chi_r = (c2 - phi)/(c2 - c1), chi_f = (phi - c1)/(c2 - c1) (Eq. 2.2.6) mixing
 the properties: n, alpha, k, s (and the fluid density, here only in the storage). In the
 fracture domain n_f = 1 and alpha_f = 1 for the mixing, the fluid's storage s_f = 1/K_w
-(paper-notes rows 16 and item 9), and the volumetric coupling is removed (Eq. 2.2.3): its
-elements have no Q. The fracture permeability follows the cubic law k_f = a^2 / 12
+(paper-notes rows 16 and item 9), and the volumetric coupling is removed from the flow
+equation (Eq. 2.2.3): its elements have no Q^T; the momentum row keeps alpha_f = 1 there,
+so the fluid filling the crack pushes its faces apart. The fracture permeability follows the cubic law k_f = a^2 / 12
 (Eq. 2.2.8), or the transmissivity-preserving k_f = a^3 / (12 dx) (paper-notes item 10),
 never below the reservoir's k_r.
 
@@ -67,12 +68,16 @@ def straddling_aperture(u_y_ghosted, j0, i0, shape, g, straddles):
 
 
 def element_properties(phi_e, aperture, props):
-    """(storage, mobility, biot) per element from its damage and aperture."""
+    """(storage, mobility, biot of the flow row, biot of the momentum row) per element.
+
+    The volumetric term is removed from the flow equation in the fracture domain only
+    (Eq. 2.2.3); the pressure of the fluid filling the crack still acts on the skeleton, with
+    alpha_f = 1 (section 2.3), through the momentum row."""
     chi_r, chi_f = indicators(phi_e, props.c1, props.c2)
     k_f = np.maximum(fracture_permeability(aperture, props.permeability_law, props.dx),
                      props.reservoir_permeability)
     permeability = chi_r * props.reservoir_permeability + chi_f * k_f
     storage = chi_r * props.reservoir_storage + chi_f * props.fluid_storage
-    biot = chi_r * props.reservoir_biot + chi_f * 1.0
-    biot = np.where(chi_f >= 1.0, 0.0, biot)
-    return storage, permeability / props.viscosity, biot
+    momentum_biot = chi_r * props.reservoir_biot + chi_f * 1.0
+    biot = np.where(chi_f >= 1.0, 0.0, momentum_biot)
+    return storage, permeability / props.viscosity, biot, momentum_biot

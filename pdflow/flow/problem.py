@@ -27,14 +27,15 @@ def mirror_signs(solid_kinds):
 class FlowProblem:
     """p on the grid, advanced by ``step(u^n, u^{n-1})`` (Eq. 3.4.5, paper-notes item 6)."""
 
-    def __init__(self, grid, properties, flow_scene, solid_kinds, dt):
+    def __init__(self, grid, properties, flow_scene, solid_kinds, dt, fractured=False):
         self.grid, self.properties = grid, properties
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
             ownership_ranges=grid.ownership_ranges(), comm=grid.comm)
         self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
                                      properties.mobility, properties.biot,
-                                     mirror=mirror_signs(solid_kinds))
+                                     mirror=mirror_signs(solid_kinds),
+                                     momentum_biot=properties.biot if fractured else None)
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
@@ -84,9 +85,11 @@ class FlowProblem:
         """Q p / V: the pressure's force density through the FE coupling matrix, [j, i, c].
 
         The momentum row of Eq. 3.1.11 reads M a = ... + Q p (paper-notes item 5): pore
-        pressure pushes the skeleton apart; Q p is a nodal force per unit thickness.
+        pressure pushes the skeleton apart; Q p is a nodal force per unit thickness. In a
+        fractured body the momentum row keeps alpha_f = 1 in the fracture domain (the fluid in
+        the crack loads its faces) while the flow row drops the volumetric coupling there.
         """
-        self.matrices.Qt.multTranspose(self.p, self.force_vec)
+        self.matrices.momentum_coupling().multTranspose(self.p, self.force_vec)
         return self.grid.vector_array(self.force_vec) / (self.grid.dx * self.grid.dx)
 
     def destroy(self):

@@ -1,7 +1,7 @@
 /* Compiled OSB-PD kernel: the same sums as pdflow/peridynamics/osb.py, in the same order.
  *
  * Plain C with no Python or numpy headers; the Python side (osb_fast.py) loads it with ctypes.
- * Layout (see osb.py): ghosted arrays indexed [j, i], x fastest, `row` points per row, vectors
+ * Layout (see osb.py): ghosted arrays indexed [j, i], x fastest, rows x cols points, vectors
  * interleaved (u_x, u_y); the owned block starts at (j0, i0) and is ny x nx; bond flags are
  * uint8 (K, ny, nx) over the owned points; owned outputs are (ny, nx) or (ny, nx, 2).
  *
@@ -21,10 +21,16 @@
 
 int pd_abi_version(void) { return PD_ABI_VERSION; }
 
+/* The compile flags, set by setup.py. */
+#ifndef PD_BUILD_FLAGS
+#define PD_BUILD_FLAGS "unknown"
+#endif
+const char *pd_build_flags(void) { return PD_BUILD_FLAGS; }
+
 typedef struct {
-    ptrdiff_t row;     /* points per row of the ghosted arrays */
-    ptrdiff_t j0, i0;  /* first owned row and column in the ghosted arrays */
-    ptrdiff_t ny, nx;  /* owned rows and columns */
+    ptrdiff_t rows, cols;  /* extent of the ghosted arrays */
+    ptrdiff_t j0, i0;      /* first owned row and column in the ghosted arrays */
+    ptrdiff_t ny, nx;      /* owned rows and columns */
 } pd_block;
 
 typedef struct {
@@ -50,8 +56,8 @@ static pd_bond_row bond_row(const pd_block *b, const pd_family *f, ptrdiff_t k, 
     s.r = f->lengths[k];
     s.r_third = f->lengths[k] / 3.0;
     s.beta = f->factors[k];
-    s.here = (b->j0 + jj) * b->row + b->i0;
-    s.there = s.here + dj * b->row + di;
+    s.here = (b->j0 + jj) * b->cols + b->i0;
+    s.there = s.here + dj * b->cols + di;
     return s;
 }
 
@@ -91,20 +97,26 @@ static inline void dilatation_row(const double *restrict u, const double *restri
 
 /* Break the intact, breakable bonds to material whose stretch e/|xi| reaches s_c, then add
  * the intact ones to theta_row (NULL: break only). `breakable` may be NULL (all may break).
- * Returns the bonds broken in this row. */
-static inline int64_t break_row(const double *restrict u, const double *restrict vol,
+ * Returns the bonds broken in this row.
+ *
+ * The test is e >= s_c |xi| rather than e / |xi| >= s_c: a division per bond less (15-25 %
+ * of this pass), the same answer but within an ulp of the threshold. A bond and its reverse
+ * still decide alike bit for bit: e and |xi| are the same from both ends. The counter is
+ * 32-bit, as wide as a row needs, because a 64-bit one slows the vectorised loop. */
+static inline int32_t break_row(const double *restrict u, const double *restrict vol,
                                 uint8_t *restrict bond, const uint8_t *restrict breakable,
                                 double critical_stretch, const pd_bond_row *s, ptrdiff_t n,
                                 double *restrict theta)
 {
     const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there, *v_nb = vol + s->there;
-    int64_t broken = 0;
+    const double critical_extension = critical_stretch * s->r;
+    int32_t broken = 0;
     for (ptrdiff_t i = 0; i < n; ++i) {
         double y_x, y_y, y;
         const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
         /* uint8 arithmetic rather than a conditional, so that the loop vectorises */
         const uint8_t may_break = breakable ? breakable[i] != 0 : 1;
-        const uint8_t over = (uint8_t)((e / s->r >= critical_stretch) & (v_nb[i] > 0.0)
+        const uint8_t over = (uint8_t)((e >= critical_extension) & (v_nb[i] > 0.0)
                                        & (bond[i] != 0) & may_break);
         const uint8_t intact = bond[i] * (uint8_t)(1 - over);
         bond[i] = intact;
@@ -116,7 +128,7 @@ static inline int64_t break_row(const double *restrict u, const double *restrict
 }
 
 /* The four specialisations of break_row, so that no inner loop tests a NULL pointer. */
-static int64_t break_row_any(const double *u, const double *vol, uint8_t *bond,
+static int32_t break_row_any(const double *u, const double *vol, uint8_t *bond,
                              const uint8_t *breakable, double critical_stretch,
                              const pd_bond_row *s, ptrdiff_t n, double *theta)
 {
@@ -184,37 +196,42 @@ int64_t pd_break_bonds(const pd_block *b, const pd_family *f, const double *u,
 
 /* ---- internal force --------------------------------------------------------------------- */
 
-/* Constants of the force state t = beta (A |xi| + B (e - theta |xi| / 3)) (osb.py). */
-typedef struct {
-    double volumetric;  /* 2 (kappa - mu/3): A = (volumetric theta - pressure_factor p) / m */
-    double pressure;    /* 2 alpha */
-    double deviatoric;  /* 8 mu: B = deviatoric / m */
-} pd_force_constants;
+/* A = (2 (kappa - mu/3) theta - 2 alpha p) / m and B = 8 mu / m at every ghosted point, the
+ * coefficients of t = beta (A |xi| + B (e - theta |xi| / 3)) (osb.scalar_force_coefficients,
+ * same operations in the same order). Computed once per point rather than twice per bond,
+ * which is a quarter of the force pass. `p` may be NULL (no pore pressure). */
+static void force_coefficients(ptrdiff_t points, const double *restrict theta,
+                               const double *restrict inv_m, const double *restrict p,
+                               double bulk, double shear, double alpha,
+                               double *restrict a, double *restrict b)
+{
+    const double volumetric = 2.0 * (bulk - shear / 3.0), pressure = 2.0 * alpha;
+    const double deviatoric = 8.0 * shear;
+    if (p)
+        for (ptrdiff_t n = 0; n < points; ++n)
+            a[n] = (volumetric * theta[n] - pressure * p[n]) * inv_m[n];
+    else
+        for (ptrdiff_t n = 0; n < points; ++n)
+            a[n] = volumetric * theta[n] * inv_m[n];
+    for (ptrdiff_t n = 0; n < points; ++n)
+        b[n] = deviatoric * inv_m[n];
+}
 
-/* f_row += sum over one offset of beta V [rho] (t_ij + t_ji) Y / |Y|. `p` and `bond` may be
- * NULL (no pore pressure, all intact). */
+/* f_row += sum over one offset of beta V [rho] (t_ij + t_ji) Y / |Y|. `bond` may be NULL. */
 static inline void force_row(const double *restrict u, const double *restrict vol,
-                             const double *restrict theta, const double *restrict inv_m,
-                             const double *restrict p, const uint8_t *restrict bond,
-                             const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
-                             double *restrict force)
+                             const double *restrict theta, const double *restrict a,
+                             const double *restrict b, const uint8_t *restrict bond,
+                             const pd_bond_row *s, ptrdiff_t n, double *restrict force)
 {
     const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there;
     const double *th_i = theta + s->here, *th_j = theta + s->there;
-    const double *im_i = inv_m + s->here, *im_j = inv_m + s->there;
-    const double *p_i = p ? p + s->here : NULL, *p_j = p ? p + s->there : NULL;
+    const double *a_i = a + s->here, *a_j = a + s->there, *b_i = b + s->here, *b_j = b + s->there;
     const double *v_nb = vol + s->there;
     for (ptrdiff_t i = 0; i < n; ++i) {
         double y_x, y_y, y;
         const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
-        const double vol_i = p ? c->volumetric * th_i[i] - c->pressure * p_i[i]
-                               : c->volumetric * th_i[i];
-        const double vol_j = p ? c->volumetric * th_j[i] - c->pressure * p_j[i]
-                               : c->volumetric * th_j[i];
-        const double t_ij = vol_i * im_i[i] * s->r
-                            + c->deviatoric * im_i[i] * (e - th_i[i] * s->r_third);
-        const double t_ji = vol_j * im_j[i] * s->r
-                            + c->deviatoric * im_j[i] * (e - th_j[i] * s->r_third);
+        const double t_ij = a_i[i] * s->r + b_i[i] * (e - th_i[i] * s->r_third);
+        const double t_ji = a_j[i] * s->r + b_j[i] * (e - th_j[i] * s->r_third);
         const double w = bond ? s->beta * v_nb[i] * bond[i] : s->beta * v_nb[i];
         const double magnitude = w * (t_ij + t_ji) / y;
         force[2 * i] += magnitude * y_x;
@@ -222,38 +239,27 @@ static inline void force_row(const double *restrict u, const double *restrict vo
     }
 }
 
-/* The four specialisations of force_row, so that no inner loop tests a NULL pointer. */
-static void force_row_any(const double *u, const double *vol, const double *theta,
-                          const double *inv_m, const double *p, const uint8_t *bond,
-                          const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
-                          double *force)
-{
-    if (p && bond)
-        force_row(u, vol, theta, inv_m, p, bond, c, s, n, force);
-    else if (p)
-        force_row(u, vol, theta, inv_m, p, NULL, c, s, n, force);
-    else if (bond)
-        force_row(u, vol, theta, inv_m, NULL, bond, c, s, n, force);
-    else
-        force_row(u, vol, theta, inv_m, NULL, NULL, c, s, n, force);
-}
-
 /* Force density f_i = sum_j (t_ij + t_ji) M_ij V_j (Eqs. 2.1, 2.12-2.14). theta, inv_m and
- * pressure (NULL: none) are ghosted; force is (ny, nx, 2). */
+ * pressure (NULL: none) are ghosted; `work` holds 2 ghosted arrays (A and B); force is
+ * (ny, nx, 2). */
 void pd_internal_force(const pd_block *b, const pd_family *f, const double *u,
                        const double *vol, const double *theta, const double *inv_m,
                        const double *pressure, double bulk, double shear, double alpha,
-                       const uint8_t *bonds, double *force)
+                       const uint8_t *bonds, double *work, double *force)
 {
-    const pd_force_constants c = {2.0 * (bulk - shear / 3.0), 2.0 * alpha, 8.0 * shear};
-    const ptrdiff_t per_offset = b->ny * b->nx;
+    const ptrdiff_t points = b->rows * b->cols, per_offset = b->ny * b->nx;
+    double *a = work, *coef_b = work + points;
+    force_coefficients(points, theta, inv_m, pressure, bulk, shear, alpha, a, coef_b);
     for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
         double *f_row = force + 2 * jj * b->nx;
         zero(f_row, 2 * b->nx);
         for (ptrdiff_t k = 0; k < f->size; ++k) {
             const pd_bond_row s = bond_row(b, f, k, jj);
             const uint8_t *bond = bonds ? bonds + k * per_offset + jj * b->nx : NULL;
-            force_row_any(u, vol, theta, inv_m, pressure, bond, &c, &s, b->nx, f_row);
+            if (bond)  /* two specialisations, so that no inner loop tests a NULL pointer */
+                force_row(u, vol, theta, a, coef_b, bond, &s, b->nx, f_row);
+            else
+                force_row(u, vol, theta, a, coef_b, NULL, &s, b->nx, f_row);
         }
     }
 }

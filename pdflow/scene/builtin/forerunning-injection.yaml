@@ -27,6 +27,7 @@ fracture:
   critical_stretch: consistent              # 1.567e-4; the printed formula gives 1.668e-4
   crack_path: {y: 0.2}                      # bonds break only across the centreline (stated)
   initial_crack: {y: 0.2, from: -0.05, to: 0.05}   # full crack [-a0, a0], a0 = 50 mm
+  flow_update_every: 10                     # 1e-6 s: the tip moves < dx between updates
 time: {dt: 1.0e-7, t_end: 1.0e-3}           # s (stated)
 output:
   times: [1.54e-4, 2.3e-4, 2.4e-4, 2.5e-4, 2.6e-4, 3.38e-4, 5.51e-4, 7.23e-4, 1.0e-3]

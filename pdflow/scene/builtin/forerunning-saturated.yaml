@@ -25,6 +25,7 @@ fracture:
   critical_stretch: consistent              # 1.567e-4; the printed formula gives 1.668e-4
   crack_path: {y: 0.2}                      # bonds break only across the centreline (stated)
   initial_crack: {y: 0.2, from: -0.05, to: 0.05}   # full crack [-a0, a0], a0 = 50 mm
+  flow_update_every: 10                     # 1e-6 s: the tip moves < dx between updates
 loads:
   - {type: crack-pressure, y: 0.2, value: 15.0e6, from: 0.0, to: 0.025}  # Pa, x in [0, 25 mm]
 time: {dt: 1.0e-7, t_end: 1.0e-3}           # s (stated)

@@ -215,6 +215,7 @@ class DynamicRun:
                             "dt_over_dt_critical": self.dt / self.bound.dt_critical},
             "wall_time": wall,
             "time_per_stage": self.stages.slowest_rank_totals(self.comm),
+            "memory": memory_use(self.comm, self.grid.points),
             "results": self.results(sink.history) if status == "done" else {},
         })
         return summary
@@ -336,6 +337,13 @@ class DynamicRun:
                 maps = {output_times[k]: read_field(h5, name, k) for k in nearest}
                 fracture_plots.plot_field_maps(os.path.join(outdir, f"{name}_maps.png"), x, y,
                                                maps, label, cmap, *limits)
+
+
+def memory_use(comm, points):
+    """Peak resident memory summed over ranks, and per material point."""
+    import resource
+    peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+    return {"peak_rss_bytes": peak, "bytes_per_point": peak / points}
 
 
 def read_times(path):

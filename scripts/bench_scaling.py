@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Strong scaling of the PD-only and the coupled step on a 1e6-point grid.
+
+Runs ``scripts/scenes/scaling-pd.yaml`` and ``scaling-coupled.yaml`` with
+``mpirun -n N python -m pdflow run`` for each N of ``--ranks`` (default 1, 2; an
+oversubscribed 4 is run with ``--check 4`` for correctness only: its timing means nothing on
+2 cores), and records one CSV per point (scene, ranks, commit, host, wall time per step,
+time per stage from the run's named stages, peak memory per point). Prints one table with
+the strong-scaling efficiency T(1) / (N T(N)) and the coupled/PD cost ratio.
+
+    python scripts/bench_scaling.py [-o pdflow-out/scaling] [--ranks 1 2] [--check 4]
+    python scripts/bench_scaling.py --record SUMMARY.json --csv POINT.csv   (job scripts)
+
+The time per step excludes set-up (grid, matrices, stable-step analysis): it is the stepper's
+wall time divided by its steps, and the stages split that time.
+"""
+
+import argparse
+import csv
+import json
+import os
+import socket
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCENES = {"pd": os.path.join(HERE, "scenes", "scaling-pd.yaml"),
+          "coupled": os.path.join(HERE, "scenes", "scaling-coupled.yaml")}
+STAGES = ("PD force", "Flow solve", "Flow assembly", "Update", "History", "Output")
+
+
+def commit():
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE,
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def record(summary_path, csv_path, label=None):
+    """One CSV row (with a header) from a run's summary.json."""
+    with open(summary_path) as f:
+        summary = json.load(f)
+    steps = max(summary["steps"], 1)
+    row = {"scene": label or summary["scene"], "ranks": summary["mpi_size"],
+           "points": summary["grid"]["points"], "steps": summary["steps"],
+           "commit": commit(), "host": socket.gethostname(),
+           "wall_per_step_s": summary["wall_time"] / steps,
+           "bytes_per_point": summary["memory"]["bytes_per_point"]}
+    for stage in STAGES:
+        row[f"{stage} per step [s]"] = summary["time_per_stage"].get(stage, 0.0) / steps
+    with open(csv_path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(row))
+        writer.writeheader()
+        writer.writerow(row)
+    return row
+
+
+def run_point(scene_key, ranks, outdir, oversubscribe):
+    case = os.path.join(outdir, f"{scene_key}-n{ranks}")
+    command = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if oversubscribe else []) + \
+        [sys.executable, "-m", "pdflow", "run", SCENES[scene_key], "-o", case]
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
+    return record(os.path.join(case, "summary.json"),
+                  os.path.join(outdir, f"{scene_key}-n{ranks}.csv"), scene_key), case
+
+
+def probe_history(case):
+    """The probe columns of a run's history (the correctness check compares them)."""
+    with open(os.path.join(case, "history.csv")) as f:
+        rows = list(csv.DictReader(f))
+    return {key: [float(r[key]) for r in rows] for key in rows[0] if key != "time"}
+
+
+def largest_difference(a, b):
+    scale = max(abs(v) for values in a.values() for v in values) or 1.0
+    return max(abs(x - y) for key in a for x, y in zip(a[key], b[key])) / scale
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", default=os.path.join("pdflow-out", "scaling"))
+    parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--check", type=int, nargs="*", default=[4],
+                        help="oversubscribed rank counts run for correctness only")
+    parser.add_argument("--record", metavar="SUMMARY", help="only turn a summary into a CSV")
+    parser.add_argument("--csv", metavar="PATH", help="with --record: the CSV to write")
+    args = parser.parse_args()
+    if args.record:
+        record(args.record, args.csv or "point.csv")
+        return
+    os.makedirs(args.output, exist_ok=True)
+    rows, cases = {}, {}
+    for key in SCENES:
+        for ranks in args.ranks:
+            rows[key, ranks], cases[key, ranks] = run_point(key, ranks, args.output, False)
+        for ranks in args.check:
+            _, case = run_point(key, ranks, args.output, oversubscribe=True)
+            difference = largest_difference(probe_history(cases[key, args.ranks[0]]),
+                                            probe_history(case))
+            print(f"{key}: oversubscribed -n {ranks} (correctness only): probes differ from "
+                  f"-n {args.ranks[0]} by {difference:.2e} relative")
+    print_table(rows, args.ranks)
+
+
+def print_table(rows, rank_counts):
+    base = min(rank_counts)
+    print("| scene | ranks | s/step | efficiency | " + " | ".join(STAGES) + " | B/point |")
+    print("|---" * (5 + len(STAGES)) + "|")
+    for (key, ranks), row in sorted(rows.items()):
+        t1 = rows[key, base]["wall_per_step_s"] * base
+        efficiency = t1 / (ranks * row["wall_per_step_s"])
+        stages = " | ".join(f"{row[f'{s} per step [s]']:.4f}" for s in STAGES)
+        print(f"| {key} | {ranks} | {row['wall_per_step_s']:.4f} | {efficiency:.2f} | {stages} "
+              f"| {row['bytes_per_point']:.0f} |")
+    for ranks in rank_counts:
+        ratio = rows["coupled", ranks]["wall_per_step_s"] / rows["pd", ranks]["wall_per_step_s"]
+        print(f"coupled / PD-only cost per step at -n {ranks}: {ratio:.2f}")
+
+
+if __name__ == "__main__":
+    main()

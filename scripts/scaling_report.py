@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Turn the per-point CSVs of a scaling sweep into a table, a plot and a weak-scaling model.
+
+    python scripts/scaling_report.py RESULTS_DIR [-o REPORT_DIR] [--latency 2e-6]
+                                     [--bandwidth 5e9] [--project 1024]
+
+Reads every CSV under RESULTS_DIR (as written by ``bench_scaling.py``: one row per run),
+prints strong scaling (speed-up and efficiency T(1) / (P T(P)) per scene) and writes
+scaling.md and scaling.png.
+
+The weak-scaling projection is a MODEL, not a measurement: with N points per rank in a
+square block of side n = sqrt(N) and ghost width g, a PD step exchanges u (2 values per
+point) and the dilatation (1) with 8 neighbours (BOX stencil), about 4 g n + 4 g^2 points
+each time, so
+    T(P) = c N + 2 * 8 * latency + 8 bytes * 3 * (4 g n + 4 g^2) / bandwidth   (P > 1)
+with c, the cost per point and step, taken from the measured 1-rank run, and latency and
+bandwidth network parameters given on the command line (defaults: 2 us, 5 GB/s per rank,
+InfiniBand-class). Collective reductions (probes, once every history step) add
+log2(P) * latency per reduction. The model is for the PD step; the coupled step's CG adds
+two reductions and one halo exchange per iteration, which this model leaves out.
+"""
+
+import argparse
+import csv
+import glob
+import math
+import os
+
+
+def read_points(results):
+    rows = []
+    for path in glob.glob(os.path.join(results, "**", "*.csv"), recursive=True):
+        with open(path) as f:
+            for row in csv.DictReader(f):
+                if "wall_per_step_s" in row:
+                    row["path"] = path
+                    rows.append(row)
+    for row in rows:
+        for key in ("ranks", "points", "steps"):
+            row[key] = int(row[key])
+        row["wall_per_step_s"] = float(row["wall_per_step_s"])
+    return rows
+
+
+def strong_table(rows):
+    lines = ["| scene | ranks | points | s/step | speed-up | efficiency |", "|---" * 6 + "|"]
+    by_scene = {}
+    for row in rows:
+        by_scene.setdefault((row["scene"], row["points"]), []).append(row)
+    for (scene, points), group in sorted(by_scene.items()):
+        group.sort(key=lambda r: r["ranks"])
+        base = group[0]
+        t_base = base["wall_per_step_s"] * base["ranks"]
+        for row in group:
+            speedup = t_base / row["wall_per_step_s"] / base["ranks"]
+            efficiency = t_base / (row["ranks"] * row["wall_per_step_s"])
+            lines.append(f"| {scene} | {row['ranks']} | {points} | {row['wall_per_step_s']:.4g} "
+                         f"| {speedup:.2f} | {efficiency:.2f} |")
+    return "\n".join(lines)
+
+
+def halo_time(points_per_rank, ghost, latency, bandwidth, values=3, neighbours=8,
+              exchanges=2):
+    n = math.sqrt(points_per_rank)
+    halo_points = 4 * ghost * n + 4 * ghost * ghost
+    return exchanges * neighbours * latency + 8.0 * values * halo_points / bandwidth
+
+
+def weak_model(cost_per_point, points_per_rank, ghost, latency, bandwidth, ranks):
+    """Projected time per step and weak-scaling efficiency at each rank count."""
+    compute = cost_per_point * points_per_rank
+    out = []
+    for p in ranks:
+        halo = halo_time(points_per_rank, ghost, latency, bandwidth) if p > 1 else 0.0
+        reduction = math.log2(p) * latency if p > 1 else 0.0
+        total = compute + halo + reduction
+        out.append((p, total, compute / total))
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results")
+    parser.add_argument("-o", "--output", default=None)
+    parser.add_argument("--latency", type=float, default=2e-6)
+    parser.add_argument("--bandwidth", type=float, default=5e9)
+    parser.add_argument("--ghost", type=int, default=2)
+    parser.add_argument("--project", type=int, default=1024)
+    args = parser.parse_args()
+    out = args.output or os.path.join(args.results, "report")
+    os.makedirs(out, exist_ok=True)
+    rows = read_points(args.results)
+    if not rows:
+        raise SystemExit(f"no scaling CSVs under {args.results}")
+    text = ["## Strong scaling (measured)", "", strong_table(rows), ""]
+    single = [r for r in rows if r["ranks"] == 1 and r["scene"].endswith("pd")]
+    if single:
+        base = single[0]
+        cost = base["wall_per_step_s"] / base["points"]
+        ranks = [2 ** k for k in range(0, int(math.log2(args.project)) + 1)]
+        model = weak_model(cost, base["points"], args.ghost, args.latency, args.bandwidth, ranks)
+        text += ["## Weak scaling (model)", "",
+                 f"cost per point and step c = {cost:.3e} s (measured, 1 rank, "
+                 f"{base['points']} points); latency {args.latency:g} s, bandwidth "
+                 f"{args.bandwidth:g} B/s, ghost width {args.ghost} (assumed)", "",
+                 "| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"]
+        text += [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model]
+    report = "\n".join(text) + "\n"
+    print(report)
+    with open(os.path.join(out, "scaling.md"), "w") as f:
+        f.write(report)
+    plot(rows, out)
+
+
+def plot(rows, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    scenes = sorted({r["scene"] for r in rows})
+    for scene in scenes:
+        group = sorted((r for r in rows if r["scene"] == scene), key=lambda r: r["ranks"])
+        base = group[0]["wall_per_step_s"] * group[0]["ranks"]
+        ax.plot([r["ranks"] for r in group],
+                [base / (r["ranks"] * r["wall_per_step_s"]) for r in group], "o-", label=scene)
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("ranks")
+    ax.set_ylabel("parallel efficiency")
+    ax.set_ylim(0, 1.1)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "scaling.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main()

@@ -3,9 +3,51 @@
 PETSc, petsc4py, mpi4py and h5py are deliberately not in install_requires: they must match
 the MPI and PETSc of the machine (Debian packages, cluster modules, or pip wheels chosen by
 the user), and pip must not try to build its own. ``python -m pdflow doctor`` checks them.
+
+The compiled OSB kernel (pdflow/peridynamics/kernels/osb_kernel.c) is plain C loaded with
+ctypes: it needs a C compiler but neither Python's nor numpy's headers, and it is optional:
+if it does not build, pdflow installs anyway and runs the numpy reference kernel.
+``-fno-math-errno`` lets sqrt vectorise; -ffast-math is avoided on purpose (its finite-math
+assumption would break NaN checks). The default build is portable (x86-64: SSE2);
+PDFLOW_KERNEL_CFLAGS adds flags, e.g. "-march=native" (1.3-1.4 times faster with AVX-512 on
+the project machines, scripts/bench_kernel.py) when the build runs on the node type that
+will run it: a library built for a login node's CPU may not run on the compute nodes.
 """
 
-from setuptools import find_packages, setup
+import hashlib
+import json
+import os
+import shlex
+
+from setuptools import Extension, find_packages, setup
+from setuptools.command.build_ext import build_ext
+
+# -ffp-contract=off: no fused multiply-add (the default on aarch64, and on x86 with
+# -march=native), so that the kernel rounds as the numpy reference does on every machine, and
+# a bond's two ends, which may fall in the vector body and the scalar remainder of a row
+# loop, round alike (their break decisions must agree).
+KERNEL_CFLAGS = (["-O3", "-fno-math-errno", "-ffp-contract=off"]
+                 + shlex.split(os.environ.get("PDFLOW_KERNEL_CFLAGS", "")))
+KERNEL_SOURCE = "pdflow/peridynamics/kernels/osb_kernel.c"
+with open(KERNEL_SOURCE, "rb") as source:
+    KERNEL_SHA256 = hashlib.sha256(source.read()).hexdigest()
+OSB_KERNEL = Extension(
+    "pdflow.peridynamics.kernels._osb_kernel",
+    sources=[KERNEL_SOURCE],
+    extra_compile_args=KERNEL_CFLAGS,
+    # read back at run time: the source hash to refuse a stale library, the flags to report
+    define_macros=[("PD_SOURCE_SHA256", json.dumps(KERNEL_SHA256)),
+                   ("PD_BUILD_FLAGS", json.dumps(" ".join(KERNEL_CFLAGS)))],
+    optional=True)
+
+
+class build_ext_always(build_ext):
+    """Rebuild the kernel on every install: a change of PDFLOW_KERNEL_CFLAGS does not show in
+    the timestamps that build_ext goes by, and the kernel compiles in about a second."""
+
+    def initialize_options(self):
+        super().initialize_options()
+        self.force = True
 
 setup(
     name="pdflow",
@@ -13,6 +55,8 @@ setup(
     description="Hybrid FEM/peridynamic model of dynamic fracture in saturated porous solids",
     packages=find_packages(include=["pdflow", "pdflow.*"]),
     package_data={"pdflow.scene": ["builtin/*.yaml"]},
+    ext_modules=[OSB_KERNEL],
+    cmdclass={"build_ext": build_ext_always},
     python_requires=">=3.9",
     install_requires=["numpy", "pyyaml", "matplotlib"],
     extras_require={"test": ["pytest", "meshio"]},

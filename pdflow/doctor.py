@@ -49,6 +49,13 @@ def versions_and_problems():
                             "scale); install an MPI build of h5py for parallel output")
     except ImportError:
         problems.append("h5py is not importable")
+    from pdflow.peridynamics import kernels
+    if kernels.available():
+        lines.append("PD kernel   compiled (pdflow.peridynamics.kernels)")
+    else:
+        lines.append("PD kernel   numpy reference (about 10x slower)")
+        problems.append(f"the compiled PD kernel is not available: {kernels.unavailable_reason()}"
+                        " (pip install -e . builds it; a C compiler is needed)")
     return lines, problems
 
 

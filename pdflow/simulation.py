@@ -26,7 +26,7 @@ from pdflow.loads import Loads
 from pdflow.analysis.cracks import CrackTracker
 from pdflow.coupling import DamageToFlow
 from pdflow.flow.domains import FractureFlow
-from pdflow.peridynamics import fracture, osb
+from pdflow.peridynamics import fracture, kernels, osb
 from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.solid import Solid
 from pdflow.probes import Probes
@@ -80,6 +80,7 @@ def base_summary(scene, comm, grid, family):
         "grid": {"nx": grid.nx, "ny": grid.ny, "points": grid.points, "dx": grid.dx,
                  "horizon": family.horizon, "neighbours": family.size,
                  "ghost_width": grid.ghost, "quadrature": family.quadrature},
+        "pd_kernel": "compiled" if kernels.available() else "numpy reference",
         "parameters": scene,
     }
 

@@ -38,7 +38,8 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$SYSTEM_PYTHON" -m venv --system-site-packages "$VENV"
 fi
 if ! "$VENV/bin/python" -c "import pdflow" 2>/dev/null \
-   || [ setup.py -nt "$VENV/.pdflow-installed" ]; then
+   || [ setup.py -nt "$VENV/.pdflow-installed" ] \
+   || [ pdflow/peridynamics/kernels/osb_kernel.c -nt "$VENV/.pdflow-installed" ]; then
   "$VENV/bin/python" -m pip install --quiet --no-build-isolation --no-deps -e .
   touch "$VENV/.pdflow-installed"
 fi

@@ -18,8 +18,9 @@ from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.kernels import osb_fast
 
 MATERIAL = osb.PlaneStrainMaterial(E=10e9, nu=0.25, rho=1000.0)
-#: agreement asked of the fast kernel, relative to the largest value of the field
-TOLERANCE = 0.0
+#: agreement asked of the fast kernel, relative to the largest value of the field (measured:
+#: at most 5e-16; the differences are sqrt for hypot and theta (|xi|/3) for (theta |xi|)/3)
+TOLERANCE = 1e-14
 M_R = [2.0, 2.5, 3.0]
 QUADRATURES = ["moment-fitted", "full-volume"]
 
@@ -38,7 +39,8 @@ class Block:
         self.owned = (slice(g, g + ny), slice(g, g + nx))
         self.vol = np.full(shape, self.dx ** 2)
         self.vol[:g, :] = self.vol[:, :g] = 0.0
-        # displacements of 1e-3 dx: stretches of order 1e-3, with a spread
+        # displacements of 1e-3 dx: stretches of order 1e-3, with a spread; random in the
+        # free frame too, where V = 0 must drop them
         self.u = rng.normal(scale=1e-3 * self.dx, size=shape + (2,))
         self.m = osb.weighted_volume(self.vol, self.family, self.owned)
         self.inv_m = rng.uniform(0.5, 1.5, shape) / self.family.weighted_volume_full()
@@ -182,16 +184,15 @@ def test_frame_wider_than_the_family_reach():
 
 
 def test_outputs_are_written_in_place():
-    """Caller-owned out/work arrays are filled and returned, whatever they held before."""
+    """Caller-owned out arrays are filled and returned, whatever they held before."""
     b = Block(2.0, "moment-fitted", seed=9)
     ny, nx = b.m.shape
     theta_out, force_out = np.full((ny, nx), np.nan), np.full((ny, nx, 2), np.nan)
-    work = np.full((2,) + b.vol.shape, np.nan)
     theta = osb_fast.dilatation(b.u, b.vol, b.m, b.family, b.owned, out=theta_out)
     assert theta is theta_out
     assert_matches(theta, osb.dilatation(b.u, b.vol, b.m, b.family, b.owned))
     common = (b.u, b.vol, b.theta, b.inv_m, MATERIAL, b.family, b.owned, b.pressure, 0.8)
-    force = osb_fast.internal_force(*common, out=force_out, work=work)
+    force = osb_fast.internal_force(*common, out=force_out)
     assert force is force_out
     assert_matches(force, osb.internal_force(*common))
 
@@ -224,8 +225,15 @@ def test_unsafe_arguments_are_refused():
 def test_missing_or_stale_library_is_reported_not_raised(tmp_path):
     library, reason = osb_fast.load_library(tmp_path / "absent.so")
     assert library is None and "pip install" in reason
+    # a library that is not ours, and ours after its source changed
     library, reason = osb_fast.load_library(ctypes.util.find_library("m"))
     assert library is None and "stale" in reason
+    edited = tmp_path / "osb_kernel.c"
+    edited.write_text(osb_fast.SOURCE_PATH.read_text() + "/* edited */\n")
+    library, reason = osb_fast.load_library(osb_fast.LIBRARY_PATH, source=edited)
+    assert library is None and "stale" in reason
+    library, reason = osb_fast.load_library(osb_fast.LIBRARY_PATH)
+    assert library is not None and reason is None
 
 
 def test_source_tree_without_the_library_falls_back_to_the_reference(tmp_path):

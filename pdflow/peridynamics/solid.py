@@ -2,14 +2,16 @@
 
 ``Solid.force(u)`` takes the displacement as a global Vec of the vector DMDA and returns the
 internal force density at the owned points: one halo exchange of u, the dilatation pass, one
-halo exchange of the dilatation, the force pass. The kernel itself (``osb``) knows nothing
-of MPI; this class knows nothing of time.
+halo exchange of the dilatation, the force pass. The kernel itself knows nothing of MPI; this
+class knows nothing of time. The kernel is the compiled one (``kernels.osb_fast``) when it is
+built, else the numpy reference (``osb``): the same values to round-off.
 """
 
 import numpy as np
 
 from pdflow import boundaries
-from pdflow.peridynamics import osb
+from pdflow.peridynamics import kernels, osb
+from pdflow.peridynamics.kernels import osb_fast
 
 
 class Solid:
@@ -27,6 +29,11 @@ class Solid:
         self.m_owned = osb.weighted_volume(self.vol, family, grid.owned)
         self.inv_m = osb.inverse_weighted_volume(self.ghosted_scalar(self.m_owned))
         self.theta = np.zeros(grid.local_shape)
+        self.fast = kernels.available()
+        self.kernel = osb_fast if self.fast else osb
+        # the compiled kernel writes the force path's passes into these, every step
+        self.theta_owned = np.empty(self.m_owned.shape)
+        self.force_owned = np.empty(self.m_owned.shape + (2,))
 
     def ghosted_scalar(self, owned_values):
         """Exchange halos of an owned scalar field and fill its boundary frame; a new array."""
@@ -49,45 +56,59 @@ class Solid:
         """Bond flags (K, ny_l, nx_l), or None when nothing can break."""
         return None if self.bonds is None else self.bonds.intact
 
-    def dilatation(self, u_ghosted):
-        return osb.dilatation(u_ghosted, self.vol, self.m_owned, self.family, self.grid.owned,
-                              self.intact)
+    def dilatation(self, u_ghosted, out=None):
+        """theta at the owned points: ``out`` with the compiled kernel, if given."""
+        args = (u_ghosted, self.vol, self.m_owned, self.family, self.grid.owned, self.intact)
+        return osb_fast.dilatation(*args, out=out) if self.fast else osb.dilatation(*args)
 
-    def break_bonds(self, u_ghosted):
-        """Eq. 2.25 at the current displacement, before the forces that follow from it."""
-        self.broken_total += osb.break_bonds(u_ghosted, self.vol, self.family, self.grid.owned,
-                                             self.bonds.intact, self.bonds.critical_stretch,
-                                             self.bonds.breakable)
+    def break_bonds_and_dilatation(self, u_ghosted, out=None):
+        """Eq. 2.25 at the current displacement, then theta over the bonds left intact, as
+        ``dilatation`` (one pass over the bonds with the compiled kernel)."""
+        b = self.bonds
+        if self.fast:
+            theta, broken = osb_fast.break_bonds_and_dilatation(
+                u_ghosted, self.vol, self.m_owned, self.family, self.grid.owned, b.intact,
+                b.critical_stretch, b.breakable, out=out)
+        else:
+            broken = osb.break_bonds(u_ghosted, self.vol, self.family, self.grid.owned,
+                                     b.intact, b.critical_stretch, b.breakable)
+            theta = self.dilatation(u_ghosted)
+        self.broken_total += broken
+        return theta
 
     def force(self, u_global, pressure=None, alpha=0.0):
         """Internal force density (N/m^3) at the owned points for displacement ``u_global``;
-        with fracture, bonds past s_c break first."""
+        with fracture, bonds past s_c break first. With the compiled kernel this is
+        ``force_owned``, which the next call overwrites."""
         u = self.ghosted_displacement(u_global)
-        if self.bonds is not None:
-            self.break_bonds(u)
-        self.theta = self.ghosted_scalar(self.dilatation(u))
-        return osb.internal_force(u, self.vol, self.theta, self.inv_m, self.material,
-                                  self.family, self.grid.owned, pressure, alpha, self.intact)
+        passes = self.dilatation if self.bonds is None else self.break_bonds_and_dilatation
+        self.theta = self.ghosted_scalar(passes(u, out=self.theta_owned))
+        args = (u, self.vol, self.theta, self.inv_m, self.material, self.family,
+                self.grid.owned, pressure, alpha, self.intact)
+        if self.fast:
+            return osb_fast.internal_force(*args, out=self.force_owned)
+        return osb.internal_force(*args)
 
     def damage(self):
         """phi at the owned points (Eq. 2.26); zero everywhere without fracture."""
         if self.bonds is None:
             return np.zeros(self.m_owned.shape)
-        return osb.damage(self.vol, self.family, self.grid.owned, self.bonds.intact)
+        return self.kernel.damage(self.vol, self.family, self.grid.owned, self.bonds.intact)
 
     def strain_energy_density(self, u_global):
         """W at the owned points (Eq. 2.5)."""
         u = self.ghosted_displacement(u_global)
         theta = self.dilatation(u)
-        return osb.strain_energy_density(u, self.vol, theta, self.m_owned, self.material,
-                                         self.family, self.grid.owned, self.intact)
+        return self.kernel.strain_energy_density(u, self.vol, theta, self.m_owned,
+                                                 self.material, self.family, self.grid.owned,
+                                                 self.intact)
 
     def strain_energy_density_of_last_force(self):
         """W at the displacement of the last ``force`` call, reusing its halo and dilatation."""
         u = self.grid.vector_array(self.u_local)
-        return osb.strain_energy_density(u, self.vol, self.theta[self.grid.owned], self.m_owned,
-                                         self.material, self.family, self.grid.owned,
-                                         self.intact)
+        return self.kernel.strain_energy_density(u, self.vol, self.theta[self.grid.owned],
+                                                 self.m_owned, self.material, self.family,
+                                                 self.grid.owned, self.intact)
 
     def destroy(self):
         for vec in (self.u_local, self.scalar_global, self.scalar_local):

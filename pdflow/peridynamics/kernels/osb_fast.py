@@ -5,19 +5,19 @@ same values to round-off; the only extra is a keyword ``out``, an owned-shaped f
 to write into, so that a time step allocates nothing. Inputs that are not C-contiguous
 float64 are converted (a copy); ``bonds`` that a call breaks and ``out`` must be exactly
 right, since they are written in place. The library is loaded with ctypes when this module
-is imported; if it is missing or stale, ``LIBRARY`` is None, ``UNAVAILABLE_REASON`` says why
-and every function raises KernelUnavailable.
+is imported; if it is missing or stale (built from another osb_kernel.c), ``LIBRARY`` is
+None, ``UNAVAILABLE_REASON`` says why and every function raises KernelUnavailable.
 """
 
 import ctypes
+import hashlib
 import sysconfig
 from pathlib import Path
 
 import numpy as np
 
-#: must equal PD_ABI_VERSION in osb_kernel.c
-ABI_VERSION = 1
 LIBRARY_PATH = Path(__file__).with_name("_osb_kernel" + sysconfig.get_config_var("EXT_SUFFIX"))
+SOURCE_PATH = Path(__file__).with_name("osb_kernel.c")
 
 
 class KernelUnavailable(RuntimeError):
@@ -41,24 +41,39 @@ _BLOCK, _FAMILY = ctypes.POINTER(Block), ctypes.POINTER(FamilyView)
 SIGNATURES = {
     "pd_dilatation": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P, _P]),
     "pd_break_bonds": (ctypes.c_int64, [_BLOCK, _FAMILY, _P, _P, _P, _P, _D, _P, _P]),
-    "pd_internal_force": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P, _P, _D, _D, _D, _P, _P, _P]),
+    "pd_internal_force": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P, _P, _D, _D, _D, _P, _P]),
     "pd_strain_energy_density": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P, _D, _D, _P, _P]),
     "pd_damage": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P]),
     "pd_build_flags": (ctypes.c_char_p, []),
 }
 
 
-def load_library(path):
-    """(library, None) or (None, why not): a missing or stale library is not an error here."""
+REBUILD = "run `pip install --no-build-isolation --no-deps -e .` to build it"
+
+
+def built_from(library):
+    """The SHA-256 of the C source the library was compiled from ('' if unknown)."""
+    function = getattr(library, "pd_source_sha256", None)
+    if function is None:
+        return ""
+    function.restype = ctypes.c_char_p
+    return function().decode()
+
+
+def load_library(path, source=SOURCE_PATH):
+    """(library, None) or (None, why not): a missing or stale library is not an error here.
+
+    Stale means built from another version of ``source``, when the source is at hand (an
+    editable install or a source tree): calling it could pass arguments the C code no longer
+    takes. An installed package carries no source and its library is its own.
+    """
     try:
         library = ctypes.CDLL(str(path))
     except OSError as error:
-        return None, f"compiled OSB kernel not loadable ({error}); build it with " \
-                     "`pip install --no-build-isolation --no-deps -e .`"
-    version = getattr(library, "pd_abi_version", lambda: None)()
-    if version != ABI_VERSION:
-        return None, f"compiled OSB kernel {path} is stale (ABI {version}, expected " \
-                     f"{ABI_VERSION}); rebuild it"
+        return None, f"compiled OSB kernel not loadable ({error}); {REBUILD}"
+    if source.exists() and built_from(library) != hashlib.sha256(source.read_bytes()).hexdigest():
+        return None, f"compiled OSB kernel {path} is stale: {source.name} changed since it " \
+                     f"was built; {REBUILD}"
     for name, (restype, argtypes) in SIGNATURES.items():
         function = getattr(library, name)
         function.restype, function.argtypes = restype, argtypes
@@ -198,22 +213,17 @@ def break_bonds_and_dilatation(u, vol, m, family, owned, bonds, critical_stretch
 
 
 def internal_force(u, vol, theta, inv_m, material, family, owned, pressure=None, alpha=0.0,
-                   bonds=None, *, out=None, work=None):
-    """Force density at the owned points, (ny, nx, 2), as osb.internal_force.
-
-    ``work``: a float64 array of shape (2,) + vol.shape for the per-point force coefficients
-    (A and B of osb.scalar_force_coefficients); allocated when None.
-    """
+                   bonds=None, *, out=None):
+    """Force density at the owned points, (ny, nx, 2), as osb.internal_force."""
     lib = library()
     u, vol, block, view, _keep = geometry(u, vol, family, owned)
     theta, inv_m = ghosted("theta", theta, vol), ghosted("inv_m", inv_m, vol)
     pressure = ghosted("pressure", pressure, vol)
     flags = bond_flags(bonds, block, family)
-    coefficients = output("work", work, (2,) + vol.shape)
     force = output("out", out, (block.ny, block.nx, 2))
     lib.pd_internal_force(block, view, pointer(u), pointer(vol), pointer(theta),
                           pointer(inv_m), pointer(pressure), material.bulk, material.shear,
-                          float(alpha), pointer(flags), pointer(coefficients), pointer(force))
+                          float(alpha), pointer(flags), pointer(force))
     return force
 
 

@@ -9,22 +9,31 @@
  * middle, a contiguous row of points inside. The inner loops are branch-free so that they
  * vectorise (this needs -fno-math-errno for sqrt); the output row stays in cache across the K
  * offsets and the neighbour rows are reused by the next owned row. Per point the offsets are
- * summed in the order k = 0 .. K-1, as in the reference.
+ * summed in the order k = 0 .. K-1 and each term is rounded as in the reference, but for
+ * sqrt(x^2 + y^2) where numpy has hypot and the two noted below (force_row, break_row):
+ * agreement to about 1e-16 of each field's largest value.
  */
 
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
-/* Bumped whenever a signature below changes, so that Python refuses a stale library. */
-#define PD_ABI_VERSION 1
-
-int pd_abi_version(void) { return PD_ABI_VERSION; }
-
-/* The compile flags, set by setup.py. */
-#ifndef PD_BUILD_FLAGS
-#define PD_BUILD_FLAGS "unknown"
+/* Finite-math assumptions would let the compiler drop NaN propagation and comparisons. Some
+ * compilers assume it by default (Intel icx: add -fp-model=precise). */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
+#error "osb_kernel.c must be built without fast-math (see setup.py)"
 #endif
+
+/* Set by setup.py: the SHA-256 of this file, so that Python refuses a library built from
+ * another version of it (an editable install whose C changed since the build), and the
+ * compile flags, which benchmarks print. */
+#ifndef PD_SOURCE_SHA256
+#define PD_SOURCE_SHA256 ""
+#endif
+#ifndef PD_BUILD_FLAGS
+#define PD_BUILD_FLAGS ""
+#endif
+const char *pd_source_sha256(void) { return PD_SOURCE_SHA256; }
 const char *pd_build_flags(void) { return PD_BUILD_FLAGS; }
 
 typedef struct {
@@ -99,10 +108,10 @@ static inline void dilatation_row(const double *restrict u, const double *restri
  * the intact ones to theta_row (NULL: break only). `breakable` may be NULL (all may break).
  * Returns the bonds broken in this row.
  *
- * The test is e >= s_c |xi| rather than e / |xi| >= s_c: a division per bond less (15-25 %
- * of this pass), the same answer but within an ulp of the threshold. A bond and its reverse
- * still decide alike bit for bit: e and |xi| are the same from both ends. The counter is
- * 32-bit, as wide as a row needs, because a 64-bit one slows the vectorised loop. */
+ * The test is e >= s_c |xi| rather than e / |xi| >= s_c: a division per bond less (the pass
+ * runs 1.2-1.3 times faster), the same answer but within an ulp of the threshold. A bond and
+ * its reverse still decide alike bit for bit: e and |xi| are the same from both ends. The
+ * counter is 32-bit, as wide as a row needs, because a 64-bit one slows the vectorised loop. */
 static inline int32_t break_row(const double *restrict u, const double *restrict vol,
                                 uint8_t *restrict bond, const uint8_t *restrict breakable,
                                 double critical_stretch, const pd_bond_row *s, ptrdiff_t n,
@@ -196,42 +205,42 @@ int64_t pd_break_bonds(const pd_block *b, const pd_family *f, const double *u,
 
 /* ---- internal force --------------------------------------------------------------------- */
 
-/* A = (2 (kappa - mu/3) theta - 2 alpha p) / m and B = 8 mu / m at every ghosted point, the
- * coefficients of t = beta (A |xi| + B (e - theta |xi| / 3)) (osb.scalar_force_coefficients,
- * same operations in the same order). Computed once per point rather than twice per bond,
- * which is a quarter of the force pass. `p` may be NULL (no pore pressure). */
-static void force_coefficients(ptrdiff_t points, const double *restrict theta,
-                               const double *restrict inv_m, const double *restrict p,
-                               double bulk, double shear, double alpha,
-                               double *restrict a, double *restrict b)
-{
-    const double volumetric = 2.0 * (bulk - shear / 3.0), pressure = 2.0 * alpha;
-    const double deviatoric = 8.0 * shear;
-    if (p)
-        for (ptrdiff_t n = 0; n < points; ++n)
-            a[n] = (volumetric * theta[n] - pressure * p[n]) * inv_m[n];
-    else
-        for (ptrdiff_t n = 0; n < points; ++n)
-            a[n] = volumetric * theta[n] * inv_m[n];
-    for (ptrdiff_t n = 0; n < points; ++n)
-        b[n] = deviatoric * inv_m[n];
-}
+/* Constants of the force state t = beta (A |xi| + B (e - theta |xi| / 3)) with
+ * A = (volumetric theta - pressure p) / m and B = deviatoric / m (osb.scalar_force_coefficients,
+ * whose operations and their order the row loop repeats). */
+typedef struct {
+    double volumetric;  /* 2 (kappa - mu/3) */
+    double pressure;    /* 2 alpha */
+    double deviatoric;  /* 8 mu */
+} pd_force_constants;
 
-/* f_row += sum over one offset of beta V [rho] (t_ij + t_ji) Y / |Y|. `bond` may be NULL. */
+/* f_row += sum over one offset of beta V [rho] (t_ij + t_ji) Y / |Y|. `p` and `bond` may be
+ * NULL (no pore pressure, all intact). A and B are formed here at both ends of every bond:
+ * precomputing them per point into a work array measured 5 % faster with SSE2 and 10 %
+ * slower with AVX-512, not worth the extra array. theta |xi| / 3 is theta (|xi| / 3), a
+ * division less per end, within an ulp of the reference. */
 static inline void force_row(const double *restrict u, const double *restrict vol,
-                             const double *restrict theta, const double *restrict a,
-                             const double *restrict b, const uint8_t *restrict bond,
-                             const pd_bond_row *s, ptrdiff_t n, double *restrict force)
+                             const double *restrict theta, const double *restrict inv_m,
+                             const double *restrict p, const uint8_t *restrict bond,
+                             const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
+                             double *restrict force)
 {
     const double *u_here = u + 2 * s->here, *u_nb = u + 2 * s->there;
     const double *th_i = theta + s->here, *th_j = theta + s->there;
-    const double *a_i = a + s->here, *a_j = a + s->there, *b_i = b + s->here, *b_j = b + s->there;
+    const double *im_i = inv_m + s->here, *im_j = inv_m + s->there;
+    const double *p_i = p ? p + s->here : NULL, *p_j = p ? p + s->there : NULL;
     const double *v_nb = vol + s->there;
     for (ptrdiff_t i = 0; i < n; ++i) {
         double y_x, y_y, y;
         const double e = extension_at(u_here, u_nb, i, s, &y_x, &y_y, &y);
-        const double t_ij = a_i[i] * s->r + b_i[i] * (e - th_i[i] * s->r_third);
-        const double t_ji = a_j[i] * s->r + b_j[i] * (e - th_j[i] * s->r_third);
+        const double vol_i = p ? c->volumetric * th_i[i] - c->pressure * p_i[i]
+                               : c->volumetric * th_i[i];
+        const double vol_j = p ? c->volumetric * th_j[i] - c->pressure * p_j[i]
+                               : c->volumetric * th_j[i];
+        const double t_ij = vol_i * im_i[i] * s->r
+                            + c->deviatoric * im_i[i] * (e - th_i[i] * s->r_third);
+        const double t_ji = vol_j * im_j[i] * s->r
+                            + c->deviatoric * im_j[i] * (e - th_j[i] * s->r_third);
         const double w = bond ? s->beta * v_nb[i] * bond[i] : s->beta * v_nb[i];
         const double magnitude = w * (t_ij + t_ji) / y;
         force[2 * i] += magnitude * y_x;
@@ -239,27 +248,38 @@ static inline void force_row(const double *restrict u, const double *restrict vo
     }
 }
 
+/* The four specialisations of force_row, so that no inner loop tests a NULL pointer. */
+static void force_row_any(const double *u, const double *vol, const double *theta,
+                          const double *inv_m, const double *p, const uint8_t *bond,
+                          const pd_force_constants *c, const pd_bond_row *s, ptrdiff_t n,
+                          double *force)
+{
+    if (p && bond)
+        force_row(u, vol, theta, inv_m, p, bond, c, s, n, force);
+    else if (p)
+        force_row(u, vol, theta, inv_m, p, NULL, c, s, n, force);
+    else if (bond)
+        force_row(u, vol, theta, inv_m, NULL, bond, c, s, n, force);
+    else
+        force_row(u, vol, theta, inv_m, NULL, NULL, c, s, n, force);
+}
+
 /* Force density f_i = sum_j (t_ij + t_ji) M_ij V_j (Eqs. 2.1, 2.12-2.14). theta, inv_m and
- * pressure (NULL: none) are ghosted; `work` holds 2 ghosted arrays (A and B); force is
- * (ny, nx, 2). */
+ * pressure (NULL: none) are ghosted; force is (ny, nx, 2). */
 void pd_internal_force(const pd_block *b, const pd_family *f, const double *u,
                        const double *vol, const double *theta, const double *inv_m,
                        const double *pressure, double bulk, double shear, double alpha,
-                       const uint8_t *bonds, double *work, double *force)
+                       const uint8_t *bonds, double *force)
 {
-    const ptrdiff_t points = b->rows * b->cols, per_offset = b->ny * b->nx;
-    double *a = work, *coef_b = work + points;
-    force_coefficients(points, theta, inv_m, pressure, bulk, shear, alpha, a, coef_b);
+    const pd_force_constants c = {2.0 * (bulk - shear / 3.0), 2.0 * alpha, 8.0 * shear};
+    const ptrdiff_t per_offset = b->ny * b->nx;
     for (ptrdiff_t jj = 0; jj < b->ny; ++jj) {
         double *f_row = force + 2 * jj * b->nx;
         zero(f_row, 2 * b->nx);
         for (ptrdiff_t k = 0; k < f->size; ++k) {
             const pd_bond_row s = bond_row(b, f, k, jj);
             const uint8_t *bond = bonds ? bonds + k * per_offset + jj * b->nx : NULL;
-            if (bond)  /* two specialisations, so that no inner loop tests a NULL pointer */
-                force_row(u, vol, theta, a, coef_b, bond, &s, b->nx, f_row);
-            else
-                force_row(u, vol, theta, a, coef_b, NULL, &s, b->nx, f_row);
+            force_row_any(u, vol, theta, inv_m, pressure, bond, &c, &s, b->nx, f_row);
         }
     }
 }
@@ -306,7 +326,7 @@ void pd_strain_energy_density(const pd_block *b, const pd_family *f, const doubl
     }
 }
 
-/* phi = 1 - sum beta V rho / sum beta V (Eq. 2.26). */
+/* phi = 1 - sum beta V rho / sum beta V (Eq. 2.26); `total` is scratch, one row (nx). */
 void pd_damage(const pd_block *b, const pd_family *f, const double *vol, const uint8_t *bonds,
                double *phi, double *total)
 {

@@ -5,24 +5,59 @@ every default filled in, checked field by field and for combinations of fields, 
 anything is built or written.
 """
 
-import copy
 import math
 import os
 import re
+from collections.abc import Hashable
 from importlib import resources
 
 import yaml
 
 from pdflow.errors import SceneError
-from pdflow.scene.definition import SCENE
-from pdflow.scene.schema import lookup_node, validate_node
+from pdflow.scene.definition import SCENE, STIFFEST
+from pdflow.scene.schema import ListOf, Vector, is_index, lookup_node, shown, validate_node
 
 BUILTIN_PACKAGE = "pdflow.scene.builtin"
+
+# Scenes are a few kB; reading stops well before a wrong path (a log, a device) fills memory.
+MAX_SCENE_CHARS = 1_000_000
 
 
 class SceneLoader(yaml.SafeLoader):
     """YAML 1.1 reads 1e9 and 10.0e9 as strings (its floats need a sign in the exponent);
-    scenes are full of such numbers, so this loader reads them as floats."""
+    scenes are full of such numbers, so this loader reads them as floats. It also refuses a
+    key written twice in one mapping (YAML would silently keep the last: a second ``grid:``
+    replacing the first), and reports a value the grammar accepts but no constructor can
+    build (a date 2001-02-30, an integer of 5000 digits) with its line, as a YAML error."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            self.reject_duplicate_keys(node)
+        return super().construct_mapping(node, deep=deep)
+
+    def reject_duplicate_keys(self, node):
+        seen = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue              # merged keys may be overridden: that is what << is for
+            key = self.construct_object(key_node)
+            if not isinstance(key, Hashable):
+                continue              # the base constructor reports an unhashable key
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found the key {shown(key)} twice", key_node.start_mark)
+            seen.add(key)
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep=deep)
+        # what PyYAML's constructors raise on a value they cannot build (AttributeError for
+        # an explicit !!timestamp on a non-date)
+        except (ValueError, OverflowError, TypeError, AttributeError) as err:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read the value {shown(node.value)} (YAML "
+                f"{node.tag.rsplit(':', 1)[-1]}): {err}", node.start_mark) from None
 
 
 SceneLoader.add_implicit_resolver(
@@ -36,6 +71,27 @@ SceneLoader.add_implicit_resolver(
 
 def parse_yaml(text):
     return yaml.load(text, Loader=SceneLoader)
+
+
+def parse_user_yaml(text, origin):
+    """parse_yaml with every way YAML can fail turned into a one-line SceneError."""
+    try:
+        return parse_yaml(text)
+    except yaml.YAMLError as err:
+        raise SceneError(f"{origin}: {describe_yaml_error(err)}") from None
+    except RecursionError:
+        raise SceneError(f"{origin}: malformed YAML: nested too deeply") from None
+
+
+def describe_yaml_error(err):
+    """'malformed YAML at line 3, column 1: while ..., found ...', on one line."""
+    mark = getattr(err, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    parts = [getattr(err, "context", None), getattr(err, "problem", None)]
+    what = ", ".join(part for part in parts if part) or str(err)
+    return " ".join(f"malformed YAML{where}: {what}".split())
+
+
 DEFAULT_SCENE = "consolidation"
 
 
@@ -45,69 +101,105 @@ def builtin_names():
     return sorted(f.name[:-5] for f in files if f.name.endswith(".yaml"))
 
 
+def read_text(name_or_path):
+    """(text, origin) of a scene file or a built-in scene; origin names it in messages."""
+    if os.path.exists(name_or_path):
+        # a file name with a newline in it must not break the one-line message
+        origin = name_or_path if name_or_path.isprintable() else repr(name_or_path)
+        return read_file(name_or_path, origin), origin
+    if name_or_path in builtin_names():
+        text = resources.files(BUILTIN_PACKAGE).joinpath(f"{name_or_path}.yaml").read_text()
+        return text, f"built-in scene {name_or_path}"
+    raise SceneError(f"scene {name_or_path!r} is neither a file nor a built-in scene "
+                     f"({', '.join(builtin_names())})")
+
+
+def read_file(path, origin):
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read(MAX_SCENE_CHARS + 1)
+    except UnicodeDecodeError as err:
+        raise SceneError(f"{origin}: not UTF-8 text (byte {err.start}: {err.reason}); save "
+                         "the scene as UTF-8") from None
+    except OSError as err:
+        raise SceneError(f"{origin}: cannot read the scene file: {err.strerror}") from None
+    if len(text) > MAX_SCENE_CHARS:
+        raise SceneError(f"{origin}: longer than {MAX_SCENE_CHARS} characters: not a scene "
+                         "file")
+    return text
+
+
+YAML_KINDS = {list: "a list", str: "a string", int: "a number", float: "a number",
+              bool: "true or false"}
+
+
 def read_raw(name_or_path):
     """The raw mapping of a built-in scene or a YAML file; a YAML error is a SceneError."""
-    if os.path.exists(name_or_path):
-        with open(name_or_path, encoding="utf-8") as f:
-            text, origin = f.read(), name_or_path
-    elif name_or_path in builtin_names():
-        text = resources.files(BUILTIN_PACKAGE).joinpath(f"{name_or_path}.yaml").read_text()
-        origin = f"built-in scene {name_or_path}"
-    else:
-        raise SceneError(f"scene {name_or_path!r} is neither a file nor a built-in scene "
-                         f"({', '.join(builtin_names())})")
-    try:
-        raw = parse_yaml(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or "not valid YAML"
-        raise SceneError(f"{origin}: malformed YAML{where}: {problem}") from None
+    text, origin = read_text(name_or_path)
+    raw = parse_user_yaml(text, origin)
+    if raw is None:
+        raise SceneError(f"{origin}: the scene is empty (no keys, only comments or nothing); "
+                         "a scene is a YAML mapping of keys to values")
     if not isinstance(raw, dict):
-        raise SceneError(f"{origin}: a scene must be a YAML mapping, got {type(raw).__name__}")
+        kind = YAML_KINDS.get(type(raw), type(raw).__name__)
+        raise SceneError(f"{origin}: a scene must be a YAML mapping of keys to values, got "
+                         f"{kind}: {shown(raw)}")
     return raw
 
 
 def parse_override(text):
     """Split ``key.path=value`` and parse the value as a YAML scalar or list."""
     key, sep, value = text.partition("=")
+    key = key.strip()
     if not sep or not key:
         raise SceneError(f"--set {text!r}: expected key.path=value")
-    try:
-        return key.strip(), parse_yaml(value)
-    except yaml.YAMLError:
-        raise SceneError(f"--set {text!r}: the value is not valid YAML") from None
+    if not re.fullmatch(r"[A-Za-z0-9_.]+", key):
+        raise SceneError(f"--set {text!r}: the key must be a dotted path of field names and "
+                         "list indices, such as grid.dx or probes.0.at")
+    return key, parse_user_yaml(value, f"--set {text!r}")
 
 
 def apply_override(raw, key, value):
-    """Set a dotted path in the raw scene, creating mappings on the way."""
+    """Set a dotted path in the raw scene, creating a missing section on the way (a list
+    entry must exist already)."""
     lookup_node(SCENE, key)
     parts = key.split(".")
     node = raw
-    for depth, part in enumerate(parts[:-1]):
-        if isinstance(node, list):
-            node = node[list_index(node, part, parts[:depth + 1])]
-        else:
-            if node.get(part) is None:
-                node[part] = {}
-            node = node[part]
-    last = parts[-1]
+    for depth in range(1, len(parts)):
+        node = child_container(node, parts[:depth], key)
     if isinstance(node, list):
-        node[list_index(node, last, parts)] = value
+        node[list_index(node, parts)] = value
     else:
-        node[last] = value
+        node[parts[-1]] = value
 
 
-def list_index(node, part, parts):
-    if not part.isdigit() or int(part) >= len(node):
+def child_container(node, parts, key):
+    """The mapping or list at the last of ``parts`` in ``node``, made empty if missing."""
+    if isinstance(node, list):
+        child = node[list_index(node, parts)]
+    else:
+        if node.get(parts[-1]) is None:
+            schema = lookup_node(SCENE, ".".join(parts))
+            node[parts[-1]] = [] if isinstance(schema, (ListOf, Vector)) else {}
+        child = node[parts[-1]]
+    if not isinstance(child, (dict, list)):
+        raise SceneError(f"--set {key}: {'.'.join(parts)} is {shown(child)} in the scene, not "
+                         "a mapping or a list to set a field in")
+    return child
+
+
+def list_index(items, parts):
+    """The index the last of ``parts`` names in the list ``items``."""
+    part = parts[-1]
+    if not is_index(part) or int(part) >= len(items):
         raise SceneError(f"--set {'.'.join(parts)}: index {part} is not in a list of "
-                         f"{len(node)} entries")
+                         f"{len(items)} entries")
     return int(part)
 
 
 def load_scene(name_or_path=DEFAULT_SCENE, overrides=()):
     """Resolve a scene: read it, apply ``--set`` overrides, validate it whole."""
-    raw = copy.deepcopy(read_raw(name_or_path))
+    raw = read_raw(name_or_path)       # parsed afresh: the overrides may edit it in place
     for text in overrides:
         apply_override(raw, *parse_override(text))
     scene = validate_node(SCENE, raw, "")
@@ -117,16 +209,7 @@ def load_scene(name_or_path=DEFAULT_SCENE, overrides=()):
 
 def check_combinations(scene):
     """Checks that involve several fields at once."""
-    dom, grid = scene["domain"], scene["grid"]
-    reach = int(math.floor(grid["m_r"] * (1.0 + 1e-9)))
-    for side_name, extent in (("width", dom["width"]), ("height", dom["height"])):
-        if extent < reach * grid["dx"] * (1.0 - 1e-9):
-            raise SceneError(f"domain.{side_name} = {extent:g} m is narrower than the "
-                             f"family's reach floor(m_r) dx = {reach * grid['dx']:g} m")
-        points = extent / grid["dx"]
-        if abs(points - round(points)) > 1e-6 * points:
-            raise SceneError(f"domain.{side_name} = {extent:g} m is not a whole number of "
-                             f"grid.dx = {grid['dx']:g} m ({points:.6g} cells)")
+    check_grid(scene["domain"], scene["grid"])
     if scene["study"] == "dynamic":
         check_dynamic(scene)
     elif scene["patch_test"] is None:
@@ -135,46 +218,123 @@ def check_combinations(scene):
         raise SceneError(f"patch_test is only used by study = patch-test, not {scene['study']}")
 
 
+# PETSc's default 32-bit indices count to 2^31 entries, and a field has 2 per point.
+MAX_POINTS = 2 ** 30
+
+
+def check_grid(dom, grid):
+    """A grid that fits in memory and indices, at least a family wide, of whole cells."""
+    dx = grid["dx"]
+    points = dom["width"] / dx * (dom["height"] / dx)
+    if not points <= MAX_POINTS:
+        raise SceneError(f"domain {dom['width']:g} x {dom['height']:g} m at grid.dx = {dx:g} m "
+                         f"has {points:.3g} material points; at most {MAX_POINTS:.3g} are "
+                         "supported")
+    reach = int(math.floor(grid["m_r"] * (1.0 + 1e-9)))
+    for side_name in ("width", "height"):
+        extent = dom[side_name]
+        if extent < reach * dx * (1.0 - 1e-9):
+            raise SceneError(f"domain.{side_name} = {extent:g} m is narrower than the "
+                             f"family's reach floor(m_r) dx = {reach * dx:g} m")
+        cells = extent / dx
+        if abs(cells - round(cells)) > 1e-6 * cells:
+            raise SceneError(f"domain.{side_name} = {extent:g} m is not a whole number of "
+                             f"grid.dx = {dx:g} m ({cells:.6g} cells)")
+
+
 def check_dynamic(scene):
-    if scene["time"] is None:
+    check_time(scene["time"])
+    check_output(scene)
+    check_probes(scene)
+    check_results(scene)
+    check_flow(scene)
+    check_fracture(scene)
+    check_loads(scene)
+
+
+def check_time(time):
+    if time is None:
         raise SceneError("study = dynamic needs a time section with dt and t_end")
-    t_end = scene["time"]["t_end"]
-    for k, t in enumerate(scene["output"]["times"]):
+    if time["dt"] != "auto" and time["dt"] > time["t_end"]:
+        raise SceneError(f"time.dt = {time['dt']:g} s is longer than time.t_end = "
+                         f"{time['t_end']:g} s: the run would take no step")
+
+
+# The maps of a field are drawn (with the fracture figures) from its output at these times.
+MAP_FIELDS = {"damage_map_times": "damage", "pressure_map_times": "pressure"}
+
+
+def check_output(scene):
+    out, t_end = scene["output"], scene["time"]["t_end"]
+    for k, t in enumerate(out["times"]):
         if t > t_end:
             raise SceneError(f"output.times[{k}] = {t:g} s: must lie in [0, t_end = {t_end:g}] s")
-    for key in ("damage_map_times", "pressure_map_times"):
-        for t in scene["output"][key]:
-            if not any(abs(t - s) <= 1e-9 * max(t, 1e-30) for s in scene["output"]["times"]):
-                raise SceneError(f"output.{key}: {t:g} s is not one of output.times")
+    for key, field_name in MAP_FIELDS.items():
+        if not out[key]:
+            continue
+        if field_name not in out["fields"]:
+            raise SceneError(f"output.{key} is given, but output.fields does not list "
+                             f"{field_name}: the maps are drawn from that output")
+        if scene["fracture"] is None:
+            raise SceneError(f"output.{key}: the maps are drawn for a scene with a fracture "
+                             "section only")
+        for t in out[key]:
+            if not any(abs(t - s) <= 1e-9 * max(t, 1e-30) for s in out["times"]):
+                raise SceneError(f"output.{key}: {t:g} s is not one of output.times "
+                                 f"{shown(out['times'])}")
+
+
+# The columns history.csv has besides the probes (pdflow.simulation.OutputSink).
+HISTORY_COLUMNS = ("time", "kinetic_energy", "strain_energy", "crack_length", "broken_bonds")
+
+
+def check_probes(scene):
     dom = scene["domain"]
-    names = []
+    first_use = {}
     for k, probe in enumerate(scene["probes"]):
         x, y = probe["at"]
+        name = probe["name"]
         if not (0.0 <= x <= dom["width"] and 0.0 <= y <= dom["height"]):
             raise SceneError(f"probes[{k}].at = [{x:g}, {y:g}] m: must lie in the domain "
                              f"[0, {dom['width']:g}] x [0, {dom['height']:g}] m")
-        if probe["name"] in names or probe["name"] == "time":
-            raise SceneError(f"probes[{k}].name = {probe['name']!r}: names must be unique "
-                             "and not 'time'")
-        names.append(probe["name"])
+        if name in first_use:
+            raise SceneError(f"probes[{k}].name = {shown(name)}: already the name of "
+                             f"probes[{first_use[name]}]; probe names must be unique")
+        if name in HISTORY_COLUMNS:
+            raise SceneError(f"probes[{k}].name = {shown(name)}: a history column of its own "
+                             f"({', '.join(HISTORY_COLUMNS)}); choose another name")
+        first_use[name] = k
+
+
+def check_results(scene):
+    probes = {p["name"]: p for p in scene["probes"]}
     for k, result in enumerate(scene["results"]):
         wanted = result["probes"] if result["type"] == "wave-speed" else \
             [result["displacement_probe"], result["pressure_probe"]]
         for name in wanted:
-            if name not in names:
-                raise SceneError(f"results[{k}]: {name!r} is not a probe "
-                                 f"({', '.join(names) or 'none defined'})")
-        if result["type"] == "consolidation-error":
-            check_consolidation(scene, k)
-    check_flow(scene)
-    check_fracture(scene)
-    for k, load in enumerate(scene["loads"]):
-        if load["type"] == "crack-pressure" and not 0.0 < load["y"] < dom["height"]:
-            raise SceneError(f"loads[{k}].y = {load['y']:g} m: the crack line must lie inside "
-                             f"the domain, in (0, {dom['height']:g}) m")
-        if load["type"] in ("traction", "crack-pressure") and load["from"] >= load["to"]:
-            raise SceneError(f"loads[{k}]: from = {load['from']:g} m must be below "
-                             f"to = {load['to']:g} m")
+            if name not in probes:
+                raise SceneError(f"results[{k}]: {shown(name)} is not a probe "
+                                 f"({', '.join(probes) or 'none defined'})")
+        if result["type"] == "wave-speed":
+            check_wave_speed(scene, k, [probes[name] for name in wanted])
+        else:
+            check_consolidation(scene, k, probes)
+
+
+def check_wave_speed(scene, k, probes):
+    """Two probes of one field, far enough apart to read two material points (the speed is
+    their distance over the difference of the arrival times)."""
+    if len(probes) != 2:
+        raise SceneError(f"results[{k}].probes names {len(probes)} probes: a wave speed is "
+                         "measured between exactly 2")
+    near, far = probes
+    if near["field"] != far["field"]:
+        raise SceneError(f"results[{k}] (wave-speed): probes {near['name']!r} ({near['field']}) "
+                         f"and {far['name']!r} ({far['field']}) must read the same field")
+    if math.dist(near["at"], far["at"]) < scene["grid"]["dx"]:
+        raise SceneError(f"results[{k}] (wave-speed): probes {near['name']!r} and "
+                         f"{far['name']!r} are less than grid.dx apart: they may read one "
+                         "material point, and the speed needs a distance")
 
 
 def check_flow(scene):
@@ -191,19 +351,34 @@ def check_flow(scene):
     for k, source in enumerate(flow["sources"]):
         x, y = source["at"]
         if not (0.0 <= x <= scene["domain"]["width"] and 0.0 <= y <= scene["domain"]["height"]):
-            raise SceneError(f"flow.sources[{k}].at = [{x:g}, {y:g}] m: must lie in the domain")
-    if flow["storage"] == "given" and not flow["storage_value"] > 0.0:
+            raise SceneError(f"flow.sources[{k}].at = [{x:g}, {y:g}] m: must lie in the domain "
+                             f"[0, {scene['domain']['width']:g}] x "
+                             f"[0, {scene['domain']['height']:g}] m")
+    check_storage(flow)
+
+
+def check_storage(flow):
+    given = not math.isnan(flow["storage_value"])
+    if flow["storage"] == "given" and not given:
         raise SceneError("flow.storage = given needs flow.storage_value > 0 (1/Pa)")
+    if flow["storage"] != "given" and given:
+        raise SceneError(f"flow.storage_value is only used with flow.storage = given, not "
+                         f"{flow['storage']} (which computes S)")
     from pdflow.flow.properties import storage_coefficient
     S = storage_coefficient(flow)
-    if not S > 0.0:
+    if not 0.0 < S < math.inf:
         raise SceneError(f"flow.storage = {flow['storage']} gives S = {S:.4g} 1/Pa for "
                          f"biot = {flow['biot']:g}, porosity = {flow['porosity']:g}: it must be "
-                         "positive (choose storage: biot, or a given storage_value)")
+                         "positive and finite (choose storage: biot, or a given storage_value)")
+    # the fluid stiffens the explicit step's solid by biot^2 / S (pdflow.flow.properties)
+    stiffening = flow["biot"] ** 2 / S
+    if stiffening > STIFFEST:
+        raise SceneError(f"flow: S = {S:.4g} 1/Pa stiffens the solid by biot^2 / S = "
+                         f"{stiffening:.4g} Pa, above {STIFFEST:g} Pa (stiffer than any solid)")
 
 
 def check_fracture(scene):
-    """Crack lines inside the body; damage needs fracture; crack-face loads need a crack."""
+    """Crack lines inside the body; damage needs fracture."""
     fracture, dom = scene["fracture"], scene["domain"]
     wants_damage = "damage" in scene["output"]["fields"] or \
         any(p["field"] == "damage" for p in scene["probes"])
@@ -218,9 +393,13 @@ def check_fracture(scene):
             raise SceneError(f"fracture.{name}.y = {part['y']:g} m: must lie inside the "
                              f"domain, in (0, {dom['height']:g}) m")
     crack = fracture["initial_crack"]
-    if crack is not None and not (crack["from"] < crack["to"] and crack["to"] <= dom["width"]):
-        raise SceneError(f"fracture.initial_crack: from = {crack['from']:g} m must be below "
-                         f"to = {crack['to']:g} m <= domain.width = {dom['width']:g} m")
+    if crack is not None:
+        if not crack["from"] < crack["to"]:
+            raise SceneError(f"fracture.initial_crack: from = {crack['from']:g} m must be below "
+                             f"to = {crack['to']:g} m")
+        if not 0.0 < crack["to"] <= dom["width"]:
+            raise SceneError(f"fracture.initial_crack.to = {crack['to']:g} m: the crack must end "
+                             f"inside the domain, in (0, domain.width = {dom['width']:g}] m")
     if not fracture["c1"] < fracture["c2"]:
         raise SceneError(f"fracture.c1 = {fracture['c1']:g} must be below "
                          f"fracture.c2 = {fracture['c2']:g}")
@@ -229,7 +408,44 @@ def check_fracture(scene):
                          "is measured along that line")
 
 
-def check_consolidation(scene, k):
+def check_loads(scene):
+    """Each load acts on a part of the body; a crack-face pressure acts on a crack line."""
+    dom = scene["domain"]
+    for k, load in enumerate(scene["loads"]):
+        if load["type"] == "body-force":
+            continue
+        if not load["from"] < load["to"]:
+            raise SceneError(f"loads[{k}]: from = {load['from']:g} m must be below "
+                             f"to = {load['to']:g} m")
+        sideways = load["type"] == "traction" and load["side"] in ("left", "right")
+        along = "height" if sideways else "width"
+        if not (load["from"] < dom[along] and load["to"] > 0.0):
+            raise SceneError(f"loads[{k}]: the loaded part [{load['from']:g}, {load['to']:g}] m "
+                             f"misses the domain's [0, {dom[along]:g}] m (domain.{along})")
+        if load["type"] == "crack-pressure":
+            check_crack_pressure(scene, k, load)
+
+
+def check_crack_pressure(scene, k, load):
+    height, fracture = scene["domain"]["height"], scene["fracture"]
+    if not 0.0 < load["y"] < height:
+        raise SceneError(f"loads[{k}].y = {load['y']:g} m: the crack line must lie inside "
+                         f"the domain, in (0, {height:g}) m")
+    lines = [fracture[name]["y"] for name in ("initial_crack", "crack_path")
+             if fracture is not None and fracture[name] is not None]
+    if not any(abs(y - load["y"]) <= 1e-9 * height for y in lines):
+        raise SceneError(f"loads[{k}] (crack-pressure) at y = {load['y']:g} m needs a crack "
+                         "there: fracture.initial_crack.y or fracture.crack_path.y "
+                         f"({', '.join(f'{y:g}' for y in lines) or 'no fracture section'})")
+
+
+def check_consolidation(scene, k, probes):
+    spec = scene["results"][k]
+    for key, field_name in (("displacement_probe", "u_y"), ("pressure_probe", "pressure")):
+        probe = probes[spec[key]]
+        if probe["field"] != field_name:
+            raise SceneError(f"results[{k}].{key} = {probe['name']!r} reads {probe['field']}; "
+                             f"the exact column is compared with {field_name}")
     tops = [load for load in scene["loads"]
             if load["type"] == "traction" and load["side"] == "top"]
     if len(tops) != 1 or tops[0]["value"][0] != 0.0 or tops[0]["start"] != 0.0:

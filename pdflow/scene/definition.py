@@ -32,8 +32,13 @@ GRID = Section({
                          doc="horizon quadrature; see peridynamics.family"),
 })
 
+# Pa: a thousand times diamond. A stiffer solid (or pore fluid) is a slip of units, and near
+# 1e300 Pa the stable-step computation overflows.
+STIFFEST = 1.0e15
+
 MATERIAL = Section({
-    "E": Number(unit="Pa", low=0.0, low_open=True, doc="Young's modulus (drained)"),
+    "E": Number(unit="Pa", low=0.0, high=STIFFEST, low_open=True,
+                doc="Young's modulus (drained)"),
     "nu": Number(unit="-", low=0.0, high=0.5, high_open=True, doc="Poisson's ratio"),
     "rho": Number(unit="kg/m^3", low=0.0, low_open=True,
                   doc="mass density (of the mixture, in a saturated scene)"),
@@ -79,7 +84,7 @@ DT_AUTO_FRACTION = 0.9
 TIME = Section({
     "dt": NumberOr(Number(unit="s", low=0.0, low_open=True), "auto",
                    doc=f"time step; auto: {DT_AUTO_FRACTION} of the stable bound"),
-    "t_end": Number(unit="s", low=0.0),
+    "t_end": Number(unit="s", low=0.0, low_open=True),
 }, optional=True, doc="needed by a dynamic study")
 
 OUTPUT = Section({
@@ -124,7 +129,9 @@ FLOW = Section({
         "rate": Number(unit="m^2/s", doc="volume rate per unit thickness, constant"),
         "start": Number(default=0.0, unit="s", low=0.0),
     }), default=[]),
-}, optional=True, doc="pore fluid; a scene without it is dry and builds no flow solver")
+}, optional=True, doc="pore fluid; a scene without it is dry and builds no flow solver",
+   missing_hint="a flow section makes the scene saturated (an injection in flow.sources "
+                "too) and needs all the fluid properties")
 
 FRACTURE = Section({
     "G_c": Number(unit="J/m^2", low=0.0, low_open=True, doc="critical energy release rate"),
@@ -178,7 +185,10 @@ PATCH_TEST = Section({
 }, optional=True)
 
 SCENE = Section({
-    "name": Text(),
+    "name": Text(pattern=r"[A-Za-z0-9_][A-Za-z0-9_.+-]*",
+                 pattern_doc="a plain folder name (letters, digits, _ . + -, not starting "
+                             "with .)",
+                 doc="also the default output folder pdflow-out/<name>"),
     "description": Text(default=""),
     "units": Choice(("SI",), default="SI"),
     "study": Choice(("dynamic", "patch-test"), default="dynamic"),

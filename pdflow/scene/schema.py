@@ -1,18 +1,38 @@
 """A small declarative schema for scene files: fields with types, SI units, ranges, choices.
 
 Validation walks a raw scene (nested dicts and lists from YAML) against the schema, fills the
-defaults and returns the resolved scene. Every error names the dotted field, the value, and
-the allowed range or choices; an unknown key suggests the closest valid name.
+defaults and returns the resolved scene. Every error is one line that names the dotted field,
+the value (cut short) and the allowed range or choices; an unknown key suggests the closest
+valid name, or the dotted path of a field of that name one level or more further in.
 """
 
 import difflib
 import math
+import re
+import reprlib
 from dataclasses import dataclass, field
 from typing import Any
 
 from pdflow.errors import SceneError
 
 REQUIRED = object()
+
+# A user's value in a message is cut short: a whole list, a long string or a recursive YAML
+# structure must not turn a one-line error into pages.
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 60, 60, 40
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = 6
+_SHORT.maxlevel = 3
+
+
+def shown(value):
+    """A short one-line repr of a user's value for an error message."""
+    return _SHORT.repr(value)
+
+
+def in_unit(unit):
+    """' m' for a unit, nothing for a dimensionless '-'."""
+    return "" if unit == "-" else f" {unit}"
 
 
 @dataclass(frozen=True)
@@ -28,27 +48,44 @@ class Number:
     integer: bool = False
     doc: str = ""
 
+    def bounded(self):
+        return self.low != -math.inf or self.high != math.inf
+
     def describe_range(self):
-        if self.low == -math.inf and self.high == math.inf:
-            return "any finite number"
         left = "(" if self.low_open or self.low == -math.inf else "["
         right = ")" if self.high_open or self.high == math.inf else "]"
         return f"{left}{self.low:g}, {self.high:g}{right}"
 
+    def where_allowed(self):
+        """' in (0, inf) m', ' in Pa' or nothing: the interval and unit of a valid value."""
+        parts = ([self.describe_range()] if self.bounded() else []) + \
+            ([self.unit] if self.unit != "-" else [])
+        return f" in {' '.join(parts)}" if parts else ""
+
     def check(self, value, path):
+        kind = "an integer" if self.integer else "a number"
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SceneError(f"{path} = {value!r}: must be a number in {self.unit}, "
-                             f"in {self.describe_range()}")
-        if self.integer and int(value) != value:
-            raise SceneError(f"{path} = {value!r}: must be an integer in {self.describe_range()}")
-        if not math.isfinite(value):
-            raise SceneError(f"{path} = {value!r}: must be finite")
-        too_low = value < self.low or (self.low_open and value == self.low)
-        too_high = value > self.high or (self.high_open and value == self.high)
+            raise SceneError(f"{path} = {shown(value)}: must be {kind}{self.where_allowed()}")
+        number = as_float(value, path)
+        if not math.isfinite(number):
+            raise SceneError(f"{path} = {shown(value)}: must be a finite number"
+                             f"{self.where_allowed()}")
+        if self.integer and not number.is_integer():
+            raise SceneError(f"{path} = {shown(value)}: must be an integer{self.where_allowed()}")
+        too_low = number < self.low or (self.low_open and number == self.low)
+        too_high = number > self.high or (self.high_open and number == self.high)
         if too_low or too_high:
-            raise SceneError(f"{path} = {value!r} {self.unit}: allowed range is "
-                             f"{self.describe_range()} {self.unit}")
-        return int(value) if self.integer else float(value)
+            raise SceneError(f"{path} = {shown(value)}{in_unit(self.unit)}: allowed range is "
+                             f"{self.describe_range()}{in_unit(self.unit)}")
+        return int(number) if self.integer else number
+
+
+def as_float(value, path):
+    """float(value); a YAML integer too large for a float is a user error, not a crash."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise SceneError(f"{path} = {shown(value)}: the number is too large") from None
 
 
 @dataclass(frozen=True)
@@ -84,20 +121,26 @@ class Choice:
         if value not in self.choices:
             hint = difflib.get_close_matches(str(value), self.choices, n=1)
             more = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise SceneError(f"{path} = {value!r}: must be one of {', '.join(self.choices)}{more}")
+            raise SceneError(f"{path} = {shown(value)}: must be one of "
+                             f"{', '.join(self.choices)}{more}")
         return value
 
 
 @dataclass(frozen=True)
 class Text:
-    """A free string."""
+    """A string; with a ``pattern`` (a regular expression described by ``pattern_doc``) the
+    whole string must match it."""
 
     default: Any = REQUIRED
+    pattern: str = ""
+    pattern_doc: str = ""
     doc: str = ""
 
     def check(self, value, path):
         if not isinstance(value, str):
-            raise SceneError(f"{path} = {value!r}: must be a string")
+            raise SceneError(f"{path} = {shown(value)}: must be a string")
+        if self.pattern and not re.fullmatch(self.pattern, value):
+            raise SceneError(f"{path} = {shown(value)}: must be {self.pattern_doc}")
         return value
 
 
@@ -110,7 +153,7 @@ class Flag:
 
     def check(self, value, path):
         if not isinstance(value, bool):
-            raise SceneError(f"{path} = {value!r}: must be true or false")
+            raise SceneError(f"{path} = {shown(value)}: must be true or false")
         return value
 
 
@@ -125,8 +168,8 @@ class Vector:
 
     def check(self, value, path):
         if not isinstance(value, (list, tuple)) or len(value) != self.length:
-            raise SceneError(f"{path} = {value!r}: must be a list of {self.length} numbers "
-                             f"in {self.item.unit}")
+            raise SceneError(f"{path} = {shown(value)}: must be a list of {self.length} numbers"
+                             f"{self.item.where_allowed()}")
         return [self.item.check(v, f"{path}[{k}]") for k, v in enumerate(value)]
 
 
@@ -141,7 +184,7 @@ class ListOf:
 
     def check(self, value, path):
         if not isinstance(value, list):
-            raise SceneError(f"{path} = {value!r}: must be a list")
+            raise SceneError(f"{path} = {shown(value)}: must be a list (write [] for none)")
         if len(value) < self.min_length:
             raise SceneError(f"{path}: needs at least {self.min_length} entries, has {len(value)}")
         return [validate_node(self.item, v, f"{path}[{k}]") for k, v in enumerate(value)]
@@ -149,10 +192,12 @@ class ListOf:
 
 @dataclass(frozen=True)
 class Section:
-    """A mapping of named fields; ``optional`` sections that are absent resolve to None."""
+    """A mapping of named fields; ``optional`` sections that are absent resolve to None.
+    ``missing_hint`` is added to the error when required fields are missing."""
 
     fields: dict
     optional: bool = False
+    missing_hint: str = ""
     doc: str = ""
 
     @property
@@ -163,8 +208,10 @@ class Section:
         if value is None:
             value = {}
         if not isinstance(value, dict):
-            raise SceneError(f"{path or 'scene'} = {value!r}: must be a mapping of keys to values")
+            raise SceneError(f"{path or 'scene'} = {shown(value)}: must be a mapping of keys "
+                             "to values")
         reject_unknown_keys(value, self.fields, path)
+        self.reject_missing_keys(value, path)
         resolved = {}
         for key, node in self.fields.items():
             sub = f"{path}.{key}" if path else key
@@ -172,11 +219,22 @@ class Section:
                 resolved[key] = validate_node(node, value[key], sub)
             elif isinstance(node, Section):
                 resolved[key] = None if node.optional else node.check({}, sub)
-            elif node.default is REQUIRED:
-                raise SceneError(f"{sub} is required and missing")
             else:
                 resolved[key] = node.default
         return resolved
+
+    def reject_missing_keys(self, value, path):
+        """All the missing required fields in one message, so a user fixes them at once."""
+        missing = [key for key, node in self.fields.items() if key not in value
+                   and not isinstance(node, Section) and node.default is REQUIRED]
+        if not missing:
+            return
+        hint = f": {self.missing_hint}" if self.missing_hint else ""
+        if len(missing) == 1:
+            sub = f"{path}.{missing[0]}" if path else missing[0]
+            raise SceneError(f"{sub} is required and missing{hint}")
+        raise SceneError(f"{path or 'the scene'} is missing the required keys "
+                         f"{', '.join(missing)}{hint}")
 
 
 @dataclass(frozen=True)
@@ -189,9 +247,12 @@ class Tagged:
     default: Any = field(default=REQUIRED)
 
     def check(self, value, path):
-        if not isinstance(value, dict) or self.tag not in value:
-            raise SceneError(f"{path}: must be a mapping with a '{self.tag}' key, one of "
-                             f"{', '.join(self.variants)}")
+        kinds = ", ".join(self.variants)
+        if not isinstance(value, dict):
+            raise SceneError(f"{path} = {shown(value)}: must be a mapping with a "
+                             f"'{self.tag}' key, one of {kinds}")
+        if self.tag not in value:
+            raise SceneError(f"{path} has no '{self.tag}' key: give one of {kinds}")
         kind = Choice(tuple(self.variants)).check(value[self.tag], f"{path}.{self.tag}")
         rest = {k: v for k, v in value.items() if k != self.tag}
         return {self.tag: kind, **self.variants[kind].check(rest, path)}
@@ -208,9 +269,36 @@ def reject_unknown_keys(value, fields, path):
     for key in value:
         if key not in fields:
             where = f"in {path}" if path else "at the top level of the scene"
-            hint = difflib.get_close_matches(str(key), list(fields), n=1, cutoff=0.5)
-            more = f"; did you mean {hint[0]!r}?" if hint else f"; valid keys: {', '.join(fields)}"
-            raise SceneError(f"unknown key {key!r} {where}{more}")
+            # a key YAML read as a number, a bool or null is no misspelt name to correct
+            meant = likely_meant(key, fields) if isinstance(key, str) else None
+            more = f"; did you mean {meant!r}?" if meant else f"; valid keys: {', '.join(fields)}"
+            raise SceneError(f"unknown key {shown(key)} {where}{more}")
+
+
+def likely_meant(key, fields):
+    """The field a user most likely meant by an unknown key: a close name among these fields
+    or, as a dotted path, in the sections nested in them (a key put one level too high,
+    such as ``sources`` for ``flow.sources``); None if nothing is close."""
+    nested = sorted(nested_fields(fields), key=lambda item: item[1].count("."))
+    places = {}
+    for name, dotted in [(name, name) for name in fields] + nested:
+        places.setdefault(name, dotted)
+    hint = difflib.get_close_matches(key, list(places), n=1)
+    return places[hint[0]] if hint else None
+
+
+def nested_fields(fields, prefix=""):
+    """(name, dotted path) of every field of the sections nested in ``fields``."""
+    for key, node in fields.items():
+        if isinstance(node, Section):
+            for name in node.fields:
+                yield name, f"{prefix}{key}.{name}"
+            yield from nested_fields(node.fields, f"{prefix}{key}.")
+
+
+def is_index(part):
+    """Whether a part of a dotted path is a list index (ASCII digits: int() reads them)."""
+    return part.isascii() and part.isdigit()
 
 
 def lookup_node(root, dotted):
@@ -218,7 +306,7 @@ def lookup_node(root, dotted):
     node, path = root, ""
     for part in dotted.split("."):
         path = f"{path}.{part}" if path else part
-        if isinstance(node, ListOf) and part.isdigit():
+        if isinstance(node, (ListOf, Vector)) and is_index(part):
             node = node.item
         elif isinstance(node, Section) and part in node.fields:
             node = node.fields[part]

@@ -1,3 +1,4 @@
+# expect: time.dt = 1.2e-06 s is above the stable limit
 name: dt-above-bound
 domain: {width: 0.1, height: 0.05}
 grid: {dx: 0.0025, m_r: 2.0}

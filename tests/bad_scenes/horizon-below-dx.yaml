@@ -1,3 +1,4 @@
+# expect: grid.m_r = 0.8: allowed range is (1, 10]
 name: horizon-below-dx
 domain: {width: 0.1, height: 0.05}
 grid: {dx: 0.0025, m_r: 0.8}

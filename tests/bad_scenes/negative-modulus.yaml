@@ -1,3 +1,4 @@
+# expect: material.E = -1000000000.0 Pa: allowed range is (0, 1e+15] Pa
 name: negative-modulus
 domain: {width: 0.1, height: 0.05}
 grid: {dx: 0.0025, m_r: 2.0}

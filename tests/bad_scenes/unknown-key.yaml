@@ -1,3 +1,4 @@
+# expect: unknown key 'materail' at the top level of the scene; did you mean 'material'?
 name: unknown-key
 domain: {width: 0.1, height: 0.05}
 grid: {dx: 0.0025, m_r: 2.0}

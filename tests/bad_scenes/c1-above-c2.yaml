@@ -1,0 +1,12 @@
+# expect: fracture.c1 = 0.5 must be below fracture.c2 = 0.35
+name: c1-above-c2
+domain: {width: 0.5, height: 0.2}
+grid: {dx: 0.005, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+boundaries: {left: symmetry, right: free, bottom: clamped, top: clamped}
+time: {dt: auto, t_end: 2.0e-4}
+fracture:
+  G_c: 1.0
+  crack_path: {y: 0.1}
+  initial_crack: {y: 0.1, from: -0.05, to: 0.05}
+  c1: 0.5

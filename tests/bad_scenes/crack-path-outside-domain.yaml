@@ -1,0 +1,11 @@
+# expect: fracture.crack_path.y = 0.3 m: must lie inside the domain, in (0, 0.2) m
+name: crack-path-outside-domain
+domain: {width: 0.5, height: 0.2}
+grid: {dx: 0.005, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+boundaries: {left: symmetry, right: free, bottom: clamped, top: clamped}
+time: {dt: auto, t_end: 2.0e-4}
+fracture:
+  G_c: 1.0
+  crack_path: {y: 0.3}
+  initial_crack: {y: 0.1, from: -0.05, to: 0.05}

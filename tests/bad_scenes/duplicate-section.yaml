@@ -1,0 +1,7 @@
+# expect: found the key 'grid' twice
+name: duplicate-section
+domain: {width: 0.1, height: 0.05}        # m
+grid: {dx: 0.0025, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+time: {dt: 1.0e-7, t_end: 1.0e-5}
+grid: {dx: 0.001, m_r: 3.0}             # a second grid would silently replace the first

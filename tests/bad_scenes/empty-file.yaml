@@ -1,0 +1,1 @@
+# expect: the scene is empty

@@ -1,0 +1,8 @@
+# expect: loads[0]: the loaded part [0.1, 0.2] m misses the domain's [0, 0.05] m (domain.height)
+name: load-off-the-side
+domain: {width: 0.1, height: 0.05}        # m
+grid: {dx: 0.0025, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+time: {dt: 1.0e-7, t_end: 1.0e-5}
+loads:
+  - {type: traction, side: left, value: [1.0e6, 0.0], from: 0.1, to: 0.2}

@@ -1,0 +1,15 @@
+# expect: output.damage_map_times: 0.00015 s is not one of output.times
+name: map-time-not-output-time
+domain: {width: 0.5, height: 0.2}
+grid: {dx: 0.005, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+boundaries: {left: symmetry, right: free, bottom: clamped, top: clamped}
+time: {dt: auto, t_end: 2.0e-4}
+fracture:
+  G_c: 1.0
+  crack_path: {y: 0.1}
+  initial_crack: {y: 0.1, from: -0.05, to: 0.05}
+output:
+  times: [1.0e-4, 2.0e-4]
+  fields: [displacement, damage]
+  damage_map_times: [1.5e-4]

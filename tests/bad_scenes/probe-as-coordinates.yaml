@@ -1,0 +1,8 @@
+# expect: probes[0] = [0.05, 0.025]: must be a mapping of keys to values
+name: probe-as-coordinates
+domain: {width: 0.1, height: 0.05}        # m
+grid: {dx: 0.0025, m_r: 2.0}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+time: {dt: 1.0e-7, t_end: 1.0e-5}
+probes:
+  - [0.05, 0.025]                       # where, but not a name and a field

@@ -25,6 +25,8 @@ prescribed rows get the diagonal 1, so they neither dominate nor vanish in the r
 import numpy as np
 from petsc4py import PETSc
 
+from pdflow.errors import InstabilityError
+
 # Measured on the 400 x 160 forerunning grid (dt = 1e-7 s, theta = 0.5, one rank): CG with
 # block Jacobi / ICC(0) took 20 iterations and 22 ms a step, 26 ms when the coefficients had
 # changed; Jacobi 64 iterations, 36 ms; GAMG 10 iterations, 44 ms, 61 ms after a change.
@@ -38,8 +40,8 @@ _REASONS = {
 }
 
 
-class FlowSolveError(RuntimeError):
-    """The flow KSP did not converge."""
+class FlowSolveError(InstabilityError):
+    """The flow KSP did not converge: the run stops with exit 3 and this diagnosis."""
 
 
 class ThetaStep:

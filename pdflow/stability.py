@@ -119,21 +119,65 @@ def lattice_omega_max(family, material, samples=48):
     return omega_max_of(symbol, material.rho)[0]
 
 
-def stable_step(family, material):
-    """The bound of the dry (drained) lattice and the paper's delta/c'."""
-    omega = lattice_omega_max(family, material)
+def stable_step(family, material, surface=1.0):
+    """The bound of the dry (drained) lattice, lowered by the sides' ``surface`` factor, and
+    the paper's delta/c'."""
+    omega = lattice_omega_max(family, material) / surface
     c = material.p_wave_speed
     return StableStep(dt_critical=2.0 / omega, omega_max=omega,
                       paper_bound=family.horizon / c, wave_speed=c, stiffness="drained")
 
 
-def undrained_stable_step(family, material, alpha, storage, coupling, samples=48):
-    """The bound of the saturated lattice: PD stiffness plus the undrained coupling."""
+def undrained_stable_step(family, material, alpha, storage, coupling, samples=48, surface=1.0):
+    """The bound of the saturated lattice: PD stiffness plus the undrained coupling, lowered
+    by the sides' ``surface`` factor."""
     k = brillouin_zone(family.dx, samples)
     symbol = linearised_symbol(family, material.bulk, material.shear, k)
     symbol = symbol + undrained_coupling_symbol(family, k, alpha, storage, coupling)
     omega, softest = omega_max_of(symbol, material.rho)
+    omega /= surface
     c = float(np.sqrt((material.constrained_modulus + alpha ** 2 / storage) / material.rho))
     return StableStep(dt_critical=2.0 / omega, omega_max=omega,
                       paper_bound=family.horizon / c, wave_speed=c,
                       stiffness=f"undrained ({coupling} coupling)", softest=softest)
+
+
+def assembled_body_stiffness(family, material, kinds, cells=16):
+    """K of a small body of cells x cells points with the scene's family, material and side
+    kinds, column by column from the force of unit displacements (central differences of
+    the geometrically exact force at an amplitude 1e-9 dx, linear to round-off)."""
+    from mpi4py import MPI
+    from pdflow.grid import Grid
+    from pdflow.peridynamics.solid import Solid
+    grid = Grid(MPI.COMM_SELF, cells, cells, family.dx, family.ghost_width)
+    solid = Solid(grid, family, material, kinds)
+    u = grid.da_vector.createGlobalVec()
+    h = 1e-9 * family.dx
+    n = 2 * cells * cells
+    K = np.empty((n, n))
+    for k in range(n):
+        u.set(0.0)
+        view = u.getArray()
+        view[k] = h
+        plus = solid.force(u).ravel().copy()
+        view[k] = -h
+        minus = solid.force(u).ravel().copy()
+        K[:, k] = -(plus - minus) / (2.0 * h)
+    u.destroy()
+    solid.destroy()
+    grid.destroy()
+    return K
+
+
+def surface_factor(family, material, kinds, cells=16):
+    """How much the sides of the body lower the stable step below the interior lattice's:
+    min(1, (2/omega_max of a small assembled body) / (2/omega_max of the lattice)).
+
+    Free surfaces carry modes stiffer than any interior one (points with fewer bonds, each
+    stiffer through 1/m): at m_r = 2 the bound of a free body is 0.95 of the lattice's, at
+    m_r = 2.5 0.90. Surface modes live within a horizon of the side, so a 16 x 16 body with
+    the same sides shows them. Symmetry sides are exact mirrors and change nothing."""
+    K = assembled_body_stiffness(family, material, kinds, cells)
+    lam = np.linalg.eigvals(K / material.rho).real.max()
+    body = 2.0 / np.sqrt(lam)
+    return min(1.0, body / (2.0 / lattice_omega_max(family, material)))

@@ -19,7 +19,8 @@ SCENES = Path(__file__).resolve().parent / "scenes"
 def mpi_env():
     env = dict(os.environ)
     env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT))
+               OMPI_MCA_rmaps_base_oversubscribe="1", PYTHONPATH=str(ROOT),
+               OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     return env
 
 

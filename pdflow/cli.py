@@ -5,18 +5,23 @@ PETSc options share the command line: every token that is not pdflow's own goes 
 work as in any PETSc program. Put the scene name before PETSc options (a PETSc option's
 value would otherwise swallow it).
 
-Exit codes: 0 done, 2 bad input (scene, override, unstable dt), 3 the run went numerically
-unstable, 1 anything else.
+``run --restart`` continues from OUTDIR/checkpoint.h5 (written every
+``output.checkpoint_every`` steps and on a stop signal) with the same scene and ``--set``
+options, at any MPI size, appending to OUTDIR's history.csv and fields.h5.
+
+Exit codes: 0 done, 2 bad input (scene, override, unstable dt, a checkpoint missing or of
+another scene), 3 the run went numerically unstable, 4 interrupted by SIGTERM, SIGINT or
+SIGUSR1 (at the end of a step, checkpoint written: continue with --restart), 1 anything else.
 """
 
 import argparse
 import os
 import sys
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_UNSTABLE = 0, 1, 2, 3
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 4
 
 OPTIONS_WITH_VALUE = ("-o", "--output", "--set", "--dt")
-FLAGS = ("-h", "--help")
+FLAGS = ("-h", "--help", "--restart")
 
 
 def looks_like_number(token):
@@ -66,6 +71,8 @@ def parser():
     run.add_argument("--dt", default=None, metavar="SECONDS|auto",
                      help="time step, or auto: a safe fraction of the stable bound "
                           "(same as --set time.dt=...)")
+    run.add_argument("--restart", action="store_true",
+                     help="continue from OUTDIR/checkpoint.h5, appending to OUTDIR's outputs")
     sub.add_parser("scenes", help="list the built-in scenes")
     show = sub.add_parser("show", help="print a resolved scene as YAML")
     show.add_argument("scene", nargs="?", default=None)
@@ -93,7 +100,8 @@ def main(argv=None):
     try:
         return COMMANDS[args.command](args)
     except PdflowError as err:
-        report(f"pdflow: error: {err}")
+        # an interruption is what the user asked for, not an error
+        report(f"pdflow: {err}" if err.exit_code == EXIT_INTERRUPTED else f"pdflow: error: {err}")
         return err.exit_code
 
 
@@ -117,10 +125,10 @@ def command_run(args):
     scene = load_scene(scene_name(args), overrides)
     simulation = build(scene, comm)
     outdir = args.output or os.path.join("pdflow-out", scene["name"])
-    if comm.rank == 0:
+    if comm.rank == 0 and not args.restart:
         os.makedirs(outdir, exist_ok=True)
     comm.Barrier()
-    simulation.run(outdir)
+    simulation.run(outdir, restart=args.restart)
     return EXIT_OK
 
 

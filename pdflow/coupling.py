@@ -45,6 +45,23 @@ class StaggeredPoroelastic(CentralDifference):
     def snapshot(self, v_minus, v_plus):
         return PoroSnapshot(self, v_minus, v_plus)
 
+    def state(self):
+        state = super().state()
+        state["nodes"].update(u_previous=self.grid.vector_array(self.u_previous),
+                              pressure=self.flow.pressure())
+        if self.damage_to_flow is not None:
+            for group, arrays in self.damage_to_flow.state().items():
+                state[group].update(arrays)
+        return state
+
+    def resume(self, step_index):
+        super().resume(step_index)
+        if self.damage_to_flow is not None:
+            self.damage_to_flow.resumed()
+        # A step leaves the solid's halo at u^{n-1} (its force pass), and the next step's
+        # damage-to-flow update reads the crack aperture there.
+        self.solid.ghosted_displacement(self.u_previous)
+
     def destroy(self):
         self.u_previous.destroy()
         super().destroy()
@@ -92,3 +109,20 @@ class DamageToFlow:
             (momentum_biot != m.momentum_biot)
         return m.update(changed, storage=storage, mobility=mobility, biot=biot,
                         momentum_biot=momentum_biot)
+
+    def state(self):
+        """The element coefficients damage has changed and the matrices built from them (in
+        the groups of ``StaggeredPoroelastic.state``): reassembling from the coefficients
+        would round differently from the updates that made the matrices."""
+        m = self.flow.matrices
+        names = ["storage", "mobility", "biot"]
+        matrices = {"S": m.S, "H": m.H, "Qt": m.Qt}
+        if m.Qm is not None:
+            names.append("momentum_biot")
+            matrices["Qm"] = m.Qm
+        return {"elements": {name: getattr(m, name) for name in names},
+                "matrices": {name: (mat, m.da_p) for name, mat in matrices.items()}}
+
+    def resumed(self):
+        """The matrices were overwritten from a checkpoint: solvers must rebuild on them."""
+        self.flow.matrices.revision += 1

@@ -57,6 +57,22 @@ class CentralDifference:
         self.step_index += 1
         self.t = self.step_index * self.dt
 
+    def state(self):
+        """What a step reads, as owned arrays by checkpoint group ("nodes": [j, i(, c)],
+        "elements", "matrices") and name: views of the model's own arrays, so that a restart
+        reads into them. The time is ``step_index``."""
+        nodes = {"u": self.displacement(), "v_half": self.v_half}
+        if self.solid.bonds is not None:
+            # [j, i, k]: node first, like every field of a checkpoint
+            nodes["bond_intact"] = np.moveaxis(self.solid.bonds.intact, 0, -1)
+        return {"nodes": nodes, "elements": {}, "matrices": {}}
+
+    def resume(self, step_index):
+        """Continue at ``step_index`` once ``state()`` has been read back from a checkpoint
+        (instead of ``start``)."""
+        self.step_index = step_index
+        self.t = self.step_index * self.dt
+
     def observe_now(self, observe):
         """Show the state at the current t_n without advancing (one force evaluation)."""
         v_plus = self.v_half + self.dt * self.acceleration()

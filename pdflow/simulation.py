@@ -5,6 +5,7 @@ step), allocates the pieces the scene needs and nothing else, and does no I/O: a
 fails here leaves no output behind. ``run(outdir)`` then steps it and writes the results.
 """
 
+import json
 import os
 import time
 
@@ -20,6 +21,7 @@ from pdflow.flow.problem import FlowProblem
 from pdflow.flow.properties import poro_properties
 from pdflow.grid import Grid
 from pdflow.analysis import fracture_plots
+from pdflow.io import checkpoint
 from pdflow.io.fields import FieldWriter, read_field
 from pdflow.io.history import History, write_summary
 from pdflow.loads import Loads
@@ -33,8 +35,8 @@ from pdflow.probes import Probes
 from pdflow.profiling import Stages
 from pdflow.scene import dump_scene
 from pdflow.scene.definition import DT_AUTO_FRACTION
-from pdflow.stability import stable_step, undrained_stable_step
-from pdflow.stepper import HealthCheck, Stepper
+from pdflow.stability import stable_step, surface_factor, undrained_stable_step
+from pdflow.stepper import HealthCheck, Interrupted, Stepper
 
 
 def material_of(scene):
@@ -115,6 +117,7 @@ class DynamicRun:
         self.probes = Probes(comm, self.grid, scene["probes"])
         self.crack = CrackGauge(self) if scene["fracture"] is not None else None
         self.exact_curves = None
+        self.restarted_from = None
 
     def damage_to_flow(self):
         """The damage-dependent flow of a saturated scene with fracture, else None."""
@@ -131,11 +134,13 @@ class DynamicRun:
                             frac["flow_update_every"])
 
     def stable_step(self):
-        """The bound for the stiffness the explicit step faces: undrained if saturated."""
+        """The bound for the stiffness the explicit step faces: undrained if saturated, and
+        lowered by the surface modes of the scene's sides (stability.surface_factor)."""
+        surface = surface_factor(self.family, self.material, self.scene["boundaries"])
         if self.poro is None:
-            return stable_step(self.family, self.material)
+            return stable_step(self.family, self.material, surface)
         return undrained_stable_step(self.family, self.material, self.poro.biot,
-                                     self.poro.storage, self.poro.coupling)
+                                     self.poro.storage, self.poro.coupling, surface=surface)
 
     def time_step(self, requested):
         """The scene's dt, refused above the stable bound; ``auto``: a safe fraction of it."""
@@ -175,22 +180,29 @@ class DynamicRun:
         if self.comm.rank == 0:
             print(text, flush=True)
 
-    def run(self, outdir):
+    def run(self, outdir, restart=False):
+        """Step the scene and write its outputs to ``outdir``; ``restart``: continue from
+        ``outdir``'s checkpoint, appending to its outputs."""
         scene, comm = self.scene, self.comm
+        resumed = self.restore(outdir) if restart else None
         self.say(self.bound.describe(self.dt)
                  + (f" (time.dt = auto: {DT_AUTO_FRACTION} of dt_crit)"
                     if scene["time"]["dt"] == "auto" else ""))
         out = self.scene["output"]
         stepper = Stepper(comm, self.model, scene["time"]["t_end"], out["times"],
                           out["history_every"], out["check_every"], out["progress_every"],
-                          self.health())
+                          self.health(), out["checkpoint_every"])
         write_scene_copy(comm, outdir, scene)
-        sink = OutputSink(self, outdir)
+        sink = OutputSink(self, outdir, resumed)
         wall = time.perf_counter()
         status = "unstable"
         try:
-            steps = stepper.run(sink, self.initial_velocity())
+            steps = stepper.run(sink, lambda: self.write_checkpoint(outdir, sink),
+                                self.initial_velocity())
             status = "done"
+        except Interrupted:
+            status = "interrupted"
+            raise
         finally:
             wall = time.perf_counter() - wall
             sink.close()
@@ -203,12 +215,43 @@ class DynamicRun:
             self.say(line)
         return summary
 
+    def write_checkpoint(self, outdir, sink):
+        """The state at the end of the current step, with the outputs so far (collective)."""
+        path = os.path.join(outdir, checkpoint.FILE_NAME)
+        model = self.model
+        attrs = {"step": model.step_index, "time": model.t, "outputs": sink.outputs,
+                 "broken_bonds": self.comm.allreduce(self.solid.broken_total)}
+        if self.crack is not None:
+            attrs["crack_tracker"] = json.dumps(self.crack.tracker.to_dict())
+        with self.stages("Checkpoint"):
+            checkpoint.write(self.comm, path, self.scene, self.grid, model.state(),
+                             sink.history.columns, sink.history.rows, **attrs)
+        return path
+
+    def restore(self, outdir):
+        """Read ``outdir``'s checkpoint into the freshly built run (SceneError, exit 2, if
+        it is of another scene); what the outputs need to continue from it."""
+        path = os.path.join(outdir, checkpoint.FILE_NAME)
+        state = self.model.state()
+        attrs, history = checkpoint.read(self.comm, path, self.scene, self.grid, state)
+        self.model.resume(int(attrs["step"]))
+        # a count reduced over ranks wherever it is used: rank 0 carries it all
+        self.solid.broken_total = int(attrs["broken_bonds"]) if self.comm.rank == 0 else 0
+        if self.crack is not None:
+            self.crack.tracker = CrackTracker.from_dict(json.loads(attrs["crack_tracker"]))
+        self.restarted_from = {"step": self.model.step_index, "time": self.model.t,
+                               "mpi_size": int(attrs["mpi_size"])}
+        self.say(f"continuing from {path}: step {self.model.step_index}, "
+                 f"t = {self.model.t:.6e} s (written on {int(attrs['mpi_size'])} ranks)")
+        return {"outputs": int(attrs["outputs"]), "history": history}
+
     def summary(self, sink, stepper, wall, status):
         summary = base_summary(self.scene, self.comm, self.grid, self.family)
         summary.update({
             "status": status,
             "steps": self.model.step_index,
             "time_reached": self.model.t,
+            "restarted_from": self.restarted_from,
             "dt": self.dt,
             "stable_step": {"dt_critical": self.bound.dt_critical,
                             "paper_delta_over_c": self.bound.paper_bound,
@@ -286,10 +329,12 @@ class DynamicRun:
             reference = solution(height, times[later], method=spec["inversion"])
             self.exact_curves[1][name] = reference
             difference = np.asarray(history.column(name))[later] - reference
-            errors[key] = {
-                "rel_l2": float(np.linalg.norm(difference) / np.linalg.norm(reference)),
-                "rel_max": float(np.abs(difference).max() / np.abs(reference).max()),
-                "probe": name, "height": height}
+            errors[key] = {"probe": name, "height": height,
+                           "abs_l2": float(np.linalg.norm(difference) / np.sqrt(difference.size)),
+                           "abs_max": float(np.abs(difference).max())}
+            if np.abs(reference).max() > 0.0:  # an uncoupled column has p = 0: no relative error
+                errors[key]["rel_l2"] = float(np.linalg.norm(difference) / np.linalg.norm(reference))
+                errors[key]["rel_max"] = float(np.abs(difference).max() / np.abs(reference).max())
         return errors
 
     def plot(self, outdir, history):
@@ -361,8 +406,12 @@ def describe_results(results):
         lines.append(f"wave speed {w['measured']:.6g} m/s, expected {w['expected']:.6g} m/s "
                      f"({100 * w['relative_error']:+.2f} %)")
     for key, e in results.get("error", {}).items():
-        lines.append(f"error of {key} against the exact solution: relative L2 "
-                     f"{e['rel_l2']:.3e}, relative max {e['rel_max']:.3e}")
+        if "rel_l2" in e:
+            lines.append(f"error of {key} against the exact solution: relative L2 "
+                         f"{e['rel_l2']:.3e}, relative max {e['rel_max']:.3e}")
+        else:
+            lines.append(f"error of {key} against the exact solution (which is 0): RMS "
+                         f"{e['abs_l2']:.3e}, max {e['abs_max']:.3e}")
     if "crack_length_final" in results:
         events = results["forerunning_events"]
         lines.append(f"crack length {results['crack_length_final']:.4g} m (half model), "
@@ -405,7 +454,8 @@ class CrackGauge:
 class OutputSink:
     """What an observation does: a history row (probes, energies) and field output."""
 
-    def __init__(self, run, outdir):
+    def __init__(self, run, outdir, resumed=None):
+        """``resumed``: continue the history and field files of a restarted run."""
         self.run = run
         comm, grid = run.comm, run.grid
         columns = list(run.probes.names)
@@ -414,12 +464,19 @@ class OutputSink:
             columns += ["kinetic_energy", "strain_energy"]
         if run.crack is not None:
             columns += ["crack_length", "broken_bonds"]
-        self.history = History(comm, os.path.join(outdir, "history.csv"), columns)
+        self.history = History(comm, os.path.join(outdir, "history.csv"), columns,
+                               rows=resumed["history"] if resumed else ())
         self.field_names = run.scene["output"]["fields"]
         self.writer = None
         if run.scene["output"]["times"]:
             self.writer = FieldWriter(comm, os.path.join(outdir, "fields.h5"), grid.nx,
-                                      grid.ny, grid.dx, (0.0, 0.0), grid.ownership)
+                                      grid.ny, grid.dx, (0.0, 0.0), grid.ownership,
+                                      keep_outputs=resumed["outputs"] if resumed else None)
+
+    @property
+    def outputs(self):
+        """Field outputs written so far."""
+        return 0 if self.writer is None else self.writer.outputs
 
     def observe(self, snapshot, kinds):
         run = self.run
@@ -481,7 +538,9 @@ class PatchTestRun:
                 "energy_density_max_relative_error": self.comm.allreduce(W_err, op=MPI.MAX),
                 "interior_points": self.comm.allreduce(int(mask.sum()))}
 
-    def run(self, outdir):
+    def run(self, outdir, restart=False):
+        if restart:
+            raise SceneError("--restart: a patch test has no steps to continue; run it again")
         wall = time.perf_counter()
         write_scene_copy(self.comm, outdir, self.scene)
         results = {name: self.evaluate(strain)

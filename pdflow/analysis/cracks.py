@@ -178,6 +178,24 @@ class CrackTracker:
             })
             self._extents.append([int(s), int(e)])
 
+    def to_dict(self):
+        """The whole state as JSON-safe data, from which ``from_dict`` continues exactly."""
+        return {"dx": self.dx, "threshold": self.threshold,
+                "min_zone_columns": self.min_zone_columns, "times": list(self._times),
+                "lengths": list(self._lengths), "events": self.events(),
+                "extents": [list(extent) for extent in self._extents],
+                "known": None if self._known is None else self._known.tolist()}
+
+    @classmethod
+    def from_dict(cls, state):
+        tracker = cls(state["dx"], state["threshold"], state["min_zone_columns"])
+        tracker._times, tracker._lengths = list(state["times"]), list(state["lengths"])
+        tracker._events = [dict(event) for event in state["events"]]
+        tracker._extents = [list(extent) for extent in state["extents"]]
+        if state["known"] is not None:
+            tracker._known = np.array(state["known"], dtype=bool)
+        return tracker
+
     def lengths(self):
         """(times, crack lengths) of all updates, as float arrays [s], [m]."""
         return np.array(self._times), np.array(self._lengths)

@@ -85,6 +85,29 @@ class _Block:
         )
 
 
+def node_block(nx: int, ownership: tuple[int, int, int, int]) -> _Block:
+    """The owned nodes i in [xs, xe), j in [ys, ye) of an ``nx``-wide node grid."""
+    xs, xe, ys, ye = ownership
+    return _Block(ys, ye, xs, xe, nx)
+
+
+def element_block(nx: int, ny: int, ownership: tuple[int, int, int, int]) -> _Block:
+    """The elements of the owner of their lower-left node: element (i, j), i < nx - 1 and
+    j < ny - 1, in the (nx - 1)-wide element grid."""
+    xs, xe, ys, ye = ownership
+    return _Block(ys, min(ye, ny - 1), xs, min(xe, nx - 1), nx - 1)
+
+
+def read_block(dataset: h5py.Dataset, block: _Block) -> np.ndarray:
+    """This rank's block of a flat (n,) or (n, c) dataset as (rows, cols[, c]); independent
+    I/O, so it works on a file opened with or without driver='mpio'."""
+    file_space = dataset.id.get_space()
+    block.select(file_space)
+    local = np.empty(block.shape + dataset.shape[1:], dtype=dataset.dtype)
+    dataset.id.read(h5s.create_simple(local.shape), file_space, local)
+    return local
+
+
 def _raise_on_all_ranks(comm: MPI.Comm, error: str | None, exc_type: type[Exception]) -> None:
     """Raise on every rank if any rank reports an error.
 
@@ -115,6 +138,15 @@ class _Store:
         if self.file is not None:
             self.file.create_dataset(path, shape, dtype, dcpl=_no_fill_dcpl(), **options)
 
+    def create_group(self, path: str, **options) -> None:
+        if self.file is not None:
+            self.file.create_group(path, **options)
+
+    def write_whole(self, path: str, data: np.ndarray) -> None:
+        """Write a small dataset that every rank holds alike, from rank 0 alone."""
+        if self.file is not None and self._comm.rank == 0 and data.size:
+            self.file[path][...] = data
+
     def create_zero_z_view(self, path: str, source_path: str) -> None:
         """Create an (n, 3) virtual dataset showing the (n, 2) source plus a zero column."""
         if self.file is None:
@@ -140,9 +172,9 @@ class _Store:
 class _MpioStore(_Store):
     """Every rank writes its own block of the shared file through MPI-IO."""
 
-    def __init__(self, comm: MPI.Comm, path: Path):
+    def __init__(self, comm: MPI.Comm, path: Path, mode: str = "w"):
         self._comm = comm
-        self.file = h5py.File(path, "w", driver="mpio", comm=comm)
+        self.file = h5py.File(path, mode, driver="mpio", comm=comm)
         self._collective = h5p.create(h5p.DATASET_XFER)
         self._collective.set_dxpl_mpio(h5fd.MPIO_COLLECTIVE)
 
@@ -169,9 +201,9 @@ class _MpioStore(_Store):
 class _GatherStore(_Store):
     """Serial h5py: ranks send their blocks to rank 0, which alone holds the file."""
 
-    def __init__(self, comm: MPI.Comm, path: Path):
+    def __init__(self, comm: MPI.Comm, path: Path, mode: str = "w"):
         self._comm = comm
-        self.file = h5py.File(path, "w") if comm.rank == 0 else None
+        self.file = h5py.File(path, mode) if comm.rank == 0 else None
         # Known on every rank, so all ranks send in the dataset's type.
         self._layouts: dict[str, tuple[tuple[int, ...], np.dtype]] = {}
 
@@ -204,6 +236,31 @@ class _GatherStore(_Store):
             times[-1] = time
 
 
+def open_store(comm: MPI.Comm, path, mode: str = "w", use_mpio: bool | None = None,
+               what: str = "field file") -> _MpioStore | _GatherStore:
+    """Open an HDF5 file (``what``, for messages) for block writes by all ranks (collective).
+
+    ``use_mpio`` = None uses MPI-IO when h5py has MPI support and otherwise gathers to
+    rank 0; False forces gathering.  ``mode`` is h5py's ("w" creates, "r+" appends).
+    """
+    has_mpi = h5py_is_parallel()
+    if use_mpio is None:
+        use_mpio = has_mpi
+        if not has_mpi and comm.rank == 0:
+            _log.warning("h5py has no MPI support: gathering the blocks of %d ranks to "
+                         "rank 0 for serial HDF5 output", comm.size)
+    elif use_mpio and not has_mpi:
+        raise ValueError("use_mpio=True but this h5py was built without MPI")
+    store_type = _MpioStore if use_mpio else _GatherStore
+    store, error = None, None
+    try:
+        store = store_type(comm, Path(path), mode)
+    except OSError as exc:
+        error = f"cannot {'create' if mode == 'w' else 'open'} {what} {path}: {exc}"
+    _raise_on_all_ranks(comm, error, FieldOutputError)
+    return store
+
+
 @dataclass(frozen=True)
 class _Step:
     index: int
@@ -218,10 +275,15 @@ class FieldWriter:
     same field names and component counts.  ``use_mpio`` = None uses MPI-IO when
     h5py has MPI support and otherwise gathers to rank 0; False forces gathering
     (e.g. on file systems where MPI-IO misbehaves).
+
+    ``keep_outputs`` = k continues an existing file instead (a restarted run): its first
+    k outputs are kept, later ones (written by a run killed after its checkpoint) dropped,
+    and the next ``write`` is output k.
     """
 
     def __init__(self, comm: MPI.Comm, path_h5, nx: int, ny: int, dx: float, origin,
-                 ownership: tuple[int, int, int, int], *, use_mpio: bool | None = None):
+                 ownership: tuple[int, int, int, int], *, use_mpio: bool | None = None,
+                 keep_outputs: int | None = None):
         if nx < 2 or ny < 2:
             raise ValueError(f"need at least 2 x 2 nodes to form elements, got {nx} x {ny}")
         xs, xe, ys, ye = ownership
@@ -231,11 +293,15 @@ class FieldWriter:
         self._nx, self._ny = nx, ny
         self._path_h5 = Path(path_h5)
         self._path_xdmf = self._path_h5.with_suffix(".xdmf")
-        self._nodes = _Block(ys, ye, xs, xe, nx)
-        # The rank owning node (i, j) writes element (i, j), which exists for i < nx-1, j < ny-1.
-        self._elements = _Block(ys, min(ye, ny - 1), xs, min(xe, nx - 1), nx - 1)
+        self._nodes = node_block(nx, ownership)
+        self._elements = element_block(nx, ny, ownership)
         self._steps: list[_Step] = []
-        self._store = self._open_store(use_mpio)
+        if keep_outputs is not None:
+            self._store = open_store(comm, self._path_h5, "r+", use_mpio)
+            self._steps = self._keep_outputs(keep_outputs)
+            self._write_xdmf()
+            return
+        self._store = open_store(comm, self._path_h5, "w", use_mpio)
         self._write_mesh(dx, origin)
         self._store.flush()
         if comm.rank == 0:
@@ -255,6 +321,11 @@ class FieldWriter:
     @property
     def n_elements(self) -> int:
         return (self._nx - 1) * (self._ny - 1)
+
+    @property
+    def outputs(self) -> int:
+        """The number of outputs in the file so far."""
+        return len(self._steps)
 
     def write(self, time: float, fields: dict[str, np.ndarray]) -> None:
         """Append the next output (k = 0, 1, ...) at ``time``; collective."""
@@ -277,24 +348,6 @@ class FieldWriter:
             self._store.close()
             self._store = None
 
-    def _open_store(self, use_mpio: bool | None) -> _MpioStore | _GatherStore:
-        has_mpi = h5py_is_parallel()
-        if use_mpio is None:
-            use_mpio = has_mpi
-            if not has_mpi and self._comm.rank == 0:
-                _log.warning("h5py has no MPI support: gathering fields of %d ranks to "
-                             "rank 0 for serial HDF5 output", self._comm.size)
-        elif use_mpio and not has_mpi:
-            raise ValueError("use_mpio=True but this h5py was built without MPI")
-        store_type = _MpioStore if use_mpio else _GatherStore
-        store, error = None, None
-        try:
-            store = store_type(self._comm, self._path_h5)
-        except OSError as exc:
-            error = f"cannot create field file {self._path_h5}: {exc}"
-        _raise_on_all_ranks(self._comm, error, FieldOutputError)
-        return store
-
     def _write_mesh(self, dx: float, origin) -> None:
         store = self._store
         store.create_dataset("mesh/geometry", (self.n_nodes, 2), np.float64)
@@ -304,6 +357,33 @@ class FieldWriter:
         store.set_attrs("mesh", nx=self._nx, ny=self._ny, dx=float(dx),
                         origin=np.asarray(origin, dtype=np.float64))
         store.create_dataset("times", (0,), np.float64, maxshape=(None,), chunks=(1024,))
+        # in the order written, so that a continued file lists each output's fields as before
+        store.create_group("fields", track_order=True)
+
+    def _keep_outputs(self, count: int) -> list[_Step]:
+        """Truncate the file to its first ``count`` outputs; the steps kept, on every rank."""
+        f, steps, error = self._store.file, None, None
+        if f is not None:
+            times = f["times"][()]
+            if times.size < count:
+                error = f"{self._path_h5} holds {times.size} outputs, fewer than {count}"
+            else:
+                steps = self._drop_outputs_from(f, count, times)
+        _raise_on_all_ranks(self._comm, error, FieldOutputError)
+        return self._comm.bcast(steps, root=0)
+
+    @staticmethod
+    def _drop_outputs_from(f: h5py.File, count: int, times: np.ndarray) -> list[_Step]:
+        fields, views = f["fields"], f.get("xdmf", {})
+        for name in fields:
+            for key in [key for key in fields[name] if int(key) >= count]:
+                del fields[name][key]
+                if name in views and key in views[name]:
+                    del views[name][key]
+        f["times"].resize((count,))
+        return [_Step(k, float(times[k]), tuple((name, fields[name][str(k)].shape[1:])
+                                                for name in fields if str(k) in fields[name]))
+                for k in range(count)]
 
     def _local_coordinates(self, dx: float, origin) -> np.ndarray:
         b = self._nodes

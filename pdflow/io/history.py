@@ -11,9 +11,14 @@ import os
 
 
 class History:
-    """Rows of (time, probe values...) kept in memory and appended to history.csv."""
+    """Rows of (time, probe values...) kept in memory and appended to history.csv.
 
-    def __init__(self, comm, path, columns, flush_every=200):
+    ``rows`` continues a run from its checkpoint: the file is rewritten with the rows the
+    checkpoint holds, so rows a killed run wrote after it are dropped and rows it had not
+    yet flushed are back, and the run appends from there.
+    """
+
+    def __init__(self, comm, path, columns, flush_every=200, rows=()):
         self.is_writer = comm.rank == 0
         self.columns = ["time"] + list(columns)
         self.rows = []
@@ -24,9 +29,13 @@ class History:
             self._file = open(path, "w", newline="", encoding="utf-8")
             self._csv = csv.writer(self._file)
             self._csv.writerow(self.columns)
+        for row in rows:
+            self.add([float(v) for v in row])
 
     def record(self, time, values):
-        row = [time] + [float(v) for v in values]
+        self.add([time] + [float(v) for v in values])
+
+    def add(self, row):
         self.rows.append(row)
         if self.is_writer:
             self._csv.writerow([f"{v:.12g}" for v in row])

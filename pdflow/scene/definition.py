@@ -100,6 +100,10 @@ OUTPUT = Section({
     "check_every": Number(default=100, unit="steps", low=1, integer=True,
                           doc="NaN/Inf and blow-up check interval"),
     "progress_every": Number(default=2.0, unit="s of wall time", low=0.0, low_open=True),
+    "checkpoint_every": Number(default=0, unit="steps", low=0, integer=True,
+                               doc="write checkpoint.h5 every this many steps (0: only on "
+                                   "SIGTERM, SIGINT or SIGUSR1); run --restart continues "
+                                   "from it"),
 })
 
 FLOW_SIDE_KINDS = ("impermeable", "drained")
@@ -114,7 +118,8 @@ FLOW = Section({
                       doc="paper: (alpha-n)(1-alpha)/K_s + n/K_w (Eq. 2.2.2); "
                           "biot: (alpha-n)/K_s + n/K_w; given: storage_value"),
     "storage_value": Number(default=math.nan, unit="1/Pa", low=0.0, low_open=True),
-    "permeability": Number(unit="m^2", low=0.0, doc="intrinsic permeability k"),
+    "permeability": Number(unit="m^2", low=0.0, high=1.0, low_open=True,
+                           doc="intrinsic permeability k (> 0: the undrained limit is k -> 0)"),
     "viscosity": Number(unit="Pa s", low=0.0, low_open=True, doc="mu_w"),
     "theta": Number(default=0.5, unit="-", low=0.5, high=1.0,
                     doc="theta-method: 0.5 Crank-Nicolson, 1 backward Euler"),

@@ -183,22 +183,18 @@ class FlowMatrices:
 
     def _fold(self, ci, cj):
         """Corner nodes beyond a mirror side onto their images: (node i, node j, sign of
-        u_x, sign of u_y, inside)."""
+        u_x, sign of u_y)."""
         nx, ny = self.da_p.getSizes()
         sx, sy = np.ones(ci.shape), np.ones(ci.shape)
-        for side, beyond, image in (("left", ci < 0, -1 - ci), ("right", ci > nx - 1,
-                                                                  2 * nx - 1 - ci)):
-            if side in self.mirror:
-                sx = np.where(beyond, sx * self.mirror[side][0], sx)
-                sy = np.where(beyond, sy * self.mirror[side][1], sy)
-                ci = np.where(beyond, image, ci)
-        for side, beyond, image in (("bottom", cj < 0, -1 - cj), ("top", cj > ny - 1,
-                                                                    2 * ny - 1 - cj)):
-            if side in self.mirror:
-                sx = np.where(beyond, sx * self.mirror[side][0], sx)
-                sy = np.where(beyond, sy * self.mirror[side][1], sy)
-                cj = np.where(beyond, image, cj)
-        return ci, cj, sx, sy
+        folded = [ci, cj]
+        for axis, (low, high, n) in enumerate((("left", "right", nx), ("bottom", "top", ny))):
+            c = folded[axis]
+            for side, beyond, image in ((low, c < 0, -1 - c), (high, c > n - 1, 2 * n - 1 - c)):
+                if side in self.mirror:
+                    sx = np.where(beyond, sx * self.mirror[side][0], sx)
+                    sy = np.where(beyond, sy * self.mirror[side][1], sy)
+                    folded[axis] = np.where(beyond, image, folded[axis])
+        return folded[0], folded[1], sx, sy
 
     def _element_dofs(self):
         """For the owned and the mirror elements: global p rows (n x 4, -1 for a corner

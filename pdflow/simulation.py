@@ -429,7 +429,7 @@ class CrackGauge:
 
     def __init__(self, run):
         self.run = run
-        grid, family, solid = run.grid, run.family, run.solid
+        grid, family = run.grid, run.family
         frac = run.scene["fracture"]
         self.crossing, midpoint = fracture.crossing_masks(grid, family, crack_line(frac))
         self.columns = np.clip(np.floor(midpoint / grid.dx).astype(int), 0, grid.nx - 1)

@@ -19,11 +19,6 @@ class PoroProperties:
     theta: float          # theta of the theta-method
     coupling: str         # which coupling matrix the momentum row uses: "fe" or "pd"
 
-    @property
-    def undrained_bulk_increment(self):
-        """alpha^2 / S: what an undrained pore fluid adds to the solid's bulk stiffness."""
-        return self.biot ** 2 / self.storage
-
 
 def storage_coefficient(flow):
     """S from the scene's flow section (formula named there)."""

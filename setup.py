@@ -39,6 +39,17 @@ OSB_KERNEL = Extension(
     define_macros=[("PD_SOURCE_SHA256", json.dumps(KERNEL_SHA256)),
                    ("PD_BUILD_FLAGS", json.dumps(" ".join(KERNEL_CFLAGS)))],
     optional=True)
+# The matrix-free Q1 coupling of flow and solid (pdflow/flow/q1_kernel.c), built and loaded
+# the same way; without it pdflow.flow.stencil runs its numpy version.
+Q1_SOURCE = "pdflow/flow/q1_kernel.c"
+with open(Q1_SOURCE, "rb") as source:
+    Q1_SHA256 = hashlib.sha256(source.read()).hexdigest()
+Q1_KERNEL = Extension(
+    "pdflow.flow._q1_kernel",
+    sources=[Q1_SOURCE],
+    extra_compile_args=KERNEL_CFLAGS,
+    define_macros=[("Q1_SOURCE_SHA256", json.dumps(Q1_SHA256))],
+    optional=True)
 
 
 class build_ext_always(build_ext):
@@ -55,7 +66,7 @@ setup(
     description="Hybrid FEM/peridynamic model of dynamic fracture in saturated porous solids",
     packages=find_packages(include=["pdflow", "pdflow.*"]),
     package_data={"pdflow.scene": ["builtin/*.yaml"]},
-    ext_modules=[OSB_KERNEL],
+    ext_modules=[OSB_KERNEL, Q1_KERNEL],
     cmdclass={"build_ext": build_ext_always},
     python_requires=">=3.9",
     install_requires=["numpy", "pyyaml", "matplotlib"],

@@ -116,10 +116,9 @@ class DamageToFlow:
         would round differently from the updates that made the matrices."""
         m = self.flow.matrices
         names = ["storage", "mobility", "biot"]
-        matrices = {"S": m.S, "H": m.H, "Qt": m.Qt}
-        if m.Qm is not None:
+        if m.momentum_biot is not None:
             names.append("momentum_biot")
-            matrices["Qm"] = m.Qm
+        matrices = m.matrices()
         return {"elements": {name: getattr(m, name) for name in names},
                 "matrices": {name: (mat, m.da_p) for name, mat in matrices.items()}}
 

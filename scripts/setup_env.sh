@@ -39,7 +39,8 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 if ! "$VENV/bin/python" -c "import pdflow" 2>/dev/null \
    || [ setup.py -nt "$VENV/.pdflow-installed" ] \
-   || [ pdflow/peridynamics/kernels/osb_kernel.c -nt "$VENV/.pdflow-installed" ]; then
+   || [ pdflow/peridynamics/kernels/osb_kernel.c -nt "$VENV/.pdflow-installed" ] \
+   || [ pdflow/flow/q1_kernel.c -nt "$VENV/.pdflow-installed" ]; then
   "$VENV/bin/python" -m pip install --quiet --no-build-isolation --no-deps -e .
   touch "$VENV/.pdflow-installed"
 fi

@@ -133,7 +133,8 @@ def mirrored_matrices(mirror, nx=6, ny=5, dx=0.1, s=2e-9):
                                stencil_type="box", boundary_type=("ghosted", "ghosted"))
     da_p = PETSc.DMDA().create(dim=2, sizes=(nx, ny), dof=1, stencil_width=1,
                                stencil_type="box", ownership_ranges=da_u.getOwnershipRanges())
-    return FlowMatrices(da_p, da_u, dx, s, 1e-10, 0.8, mirror=mirror), (nx * dx, ny * dx, s)
+    return (FlowMatrices(da_p, da_u, dx, s, 1e-10, 0.8, mirror=mirror, assembled_coupling=True),
+            (nx * dx, ny * dx, s))
 
 
 def test_mirror_elements_extend_the_flow_to_the_symmetry_planes():

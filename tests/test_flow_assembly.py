@@ -1,5 +1,6 @@
 """Global flow matrices, loads and the theta step (pdflow.flow.assembly, pdflow.flow.theta)."""
 
+import json
 import pathlib
 import subprocess
 import sys
@@ -16,6 +17,7 @@ from pdflow.flow.theta import FlowSolveError, ThetaStep
 
 NX, NY, DX = 9, 7, 0.01
 SCRIPT = pathlib.Path(__file__).with_name("mpi_flow_diffusion.py")
+COUPLING_SCRIPT = pathlib.Path(__file__).with_name("mpi_q1_coupling.py")
 
 
 def element_fields(nx=NX, ny=NY, seed=0):
@@ -27,8 +29,9 @@ def element_fields(nx=NX, ny=NY, seed=0):
 
 
 def build(nx=NX, ny=NY, seed=0):
+    """Matrices with the coupling assembled too (Qt), the reference of the stencil."""
     da_p, da_u = problems.create_dmdas(nx, ny)
-    return FlowMatrices(da_p, da_u, DX, *element_fields(nx, ny, seed))
+    return FlowMatrices(da_p, da_u, DX, *element_fields(nx, ny, seed), assembled_coupling=True)
 
 
 def dense(mat):
@@ -100,7 +103,7 @@ def test_update_adds_only_the_changed_elements():
     da_p, da_u = problems.create_dmdas(NX, NY)
     fresh = FlowMatrices(da_p, da_u, DX, np.where(changed, s_new, flow.storage),
                          np.where(changed, k_new, flow.mobility),
-                         np.where(changed, a_new, flow.biot))
+                         np.where(changed, a_new, flow.biot), assembled_coupling=True)
     for name, mat, ref in (("S", flow.S, fresh.S), ("H", flow.H, fresh.H),
                            ("Qt", flow.Qt, fresh.Qt)):
         error = np.abs(dense(mat) - dense(ref)).max() / np.abs(dense(ref)).max()
@@ -180,6 +183,10 @@ def test_theta_step_solves_the_lifted_dirichlet_system():
     rows = side_nodes(flow.da_p, "left")
     solver = ThetaStep(flow, dt, theta, dirichlet_rows=rows, dirichlet_values=g)
     p, q, u_now, u_prev = coupled_inputs(flow)
+    # The step holds p^n = g on the prescribed nodes (the boundary value of the state); the
+    # free values are arbitrary.
+    p.setValues(rows, np.full(rows.size, g))
+    p.assemble()
     p_n, q_n, du = p.getArray().copy(), q.getArray().copy(), u_now.getArray().copy()
     iterations = solver.step(p, q, u_now, u_prev)
 
@@ -344,3 +351,25 @@ def test_mpi_runs_give_the_same_pressures(tmp_path):
             difference = np.abs(run[field] - serial[field]).max() / np.abs(serial[field]).max()
             print(f"{name} {field}: max relative difference to -n 1 {difference:.2e}")
             assert difference < 1e-9
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_matrix_free_coupling_equals_the_assembled_one(tmp_path, n):
+    # Qt du and Q p of the stencil (compiled loops and their numpy version) against the
+    # assembled Qt, heterogeneous alpha, every kind of mirror side, on 1, 2 and 3 ranks.
+    out = tmp_path / "q1.json"
+    command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(COUPLING_SCRIPT),
+               str(out)]
+    done = subprocess.run(command, env=mpi_env(), capture_output=True, text=True,
+                          cwd=COUPLING_SCRIPT.parent, timeout=300)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(out.read_text())
+    assert report["size"] == n
+    variants = {variant for case in report["results"].values() for variant in case}
+    assert "numpy" in variants and ("compiled" in variants) == report["compiled"]
+    for mirror, case in report["results"].items():
+        for variant, errors in case.items():
+            print(f"-n {n} {mirror:28s} {variant:8s} Qt du {errors['divergence']:.1e}  "
+                  f"Q p {errors['pressure_force']:.1e}")
+            assert errors["divergence"] < 1e-14
+            assert errors["pressure_force"] < 1e-14

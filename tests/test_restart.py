@@ -160,12 +160,14 @@ def test_coupled_column_killed_on_two_ranks_continues_on_one(pdflow, tmp_path):
         assert np.abs(expected).max() > 0.0
     columns, rows = history_rows(killed)
     _, expected = history_rows(reference)
-    assert rows.shape == expected.shape == (201, 3)       # every 4th of 800 steps
+    assert rows.shape == expected.shape == (201, 4)       # every 4th of 800 steps
+    assert columns[-1] == "flow_iterations"
     assert np.array_equal(rows[:, 0], expected[:, 0])
     before = expected[:, 0] < attrs["time"]
     assert np.array_equal(rows[before], expected[before])  # kept from the checkpoint
-    scale = np.abs(expected[:, 1:]).max(axis=0)
-    assert (np.abs(rows[:, 1:] - expected[:, 1:]).max(axis=0) <= 1e-9 * scale).all()
+    # the probes to round-off; the KSP iterations may differ (block Jacobi has a block a rank)
+    scale = np.abs(expected[:, 1:3]).max(axis=0)
+    assert (np.abs(rows[:, 1:3] - expected[:, 1:3]).max(axis=0) <= 1e-9 * scale).all()
 
 
 def test_saturated_fracture_restarts_bit_for_bit_with_its_flow_matrices(pdflow, tmp_path):

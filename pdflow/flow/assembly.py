@@ -20,6 +20,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from . import q1
+from .stencil import Q1Coupling
 
 # Element corners, counter-clockwise from the lower-left node: the order of q1.NODES.
 CORNERS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
@@ -125,7 +126,7 @@ class FlowMatrices:
     """
 
     def __init__(self, da_p, da_u, dx, storage, mobility, biot, mirror=None,
-                 momentum_biot=None):
+                 momentum_biot=None, assembled_coupling=False):
         if da_p.getSizes() != da_u.getSizes() or da_p.getRanges() != da_u.getRanges():
             raise ValueError("da_p and da_u need the same sizes and ownership ranges")
         self.da_p, self.da_u, self.dx = da_p, da_u, float(dx)
@@ -135,27 +136,29 @@ class FlowMatrices:
         self.element_shape = (j1 - j0, i1 - i0)
         self.S = _q1_matrix(da_p, 1)
         self.H = _q1_matrix(da_p, 1)
-        self.Qt = _q1_matrix(da_p, 2)
-        rows, cols_p, cols_u, u_signs, self._source = self._element_dofs()
-        ones = np.ones_like(cols_p, dtype=float)
-        p_signs = ones[:, :, None] * ones[:, None, :]
-        qt_signs = ones[:, :, None] * u_signs[:, None, :]
-        # coefficient name -> (matrix, element matrix, its sign per element entry (mirror
-        # folding), element rows, columns)
+        self._cols_p, self._mirror_rows, self._mirror_u_signs, self._source = \
+            self._element_dofs()
+        self._n_owned = self._source.size - len(self._mirror_rows)
+        # coefficient name -> (matrix, element matrix, columns are u dofs)
         self._terms = {
-            "storage": (self.S, q1.storage_matrix(self.dx), p_signs, rows, cols_p),
-            "mobility": (self.H, q1.permeability_matrix(self.dx), p_signs, rows, cols_p),
-            "biot": (self.Qt, q1.coupling_matrix(self.dx).T, qt_signs, rows, cols_u),
+            "storage": (self.S, q1.storage_matrix(self.dx), False),
+            "mobility": (self.H, q1.permeability_matrix(self.dx), False),
         }
         self.storage = self._coefficient(storage)
         self.mobility = self._coefficient(mobility)
         self.biot = self._coefficient(biot)
-        self.Qm = None
-        if momentum_biot is not None:
-            self.Qm = _q1_matrix(da_p, 2)
-            self._terms["momentum_biot"] = (self.Qm, q1.coupling_matrix(self.dx).T, qt_signs,
-                                            rows, cols_u)
-            self.momentum_biot = self._coefficient(momentum_biot)
+        self.momentum_biot = None if momentum_biot is None else self._coefficient(momentum_biot)
+        # The coupling: matrix-free by default (stencil.py); assembled on request, as the
+        # reference the tests hold the stencil to.
+        self.Qt = self.Qm = self.coupling = None
+        if assembled_coupling:
+            self.Qt = _q1_matrix(da_p, 2)
+            self._terms["biot"] = (self.Qt, q1.coupling_matrix(self.dx).T, True)
+            if momentum_biot is not None:
+                self.Qm = _q1_matrix(da_p, 2)
+                self._terms["momentum_biot"] = (self.Qm, q1.coupling_matrix(self.dx).T, True)
+        else:
+            self.coupling = Q1Coupling(da_p, da_u, self.dx, self.mirror, self.element_ranges)
         self.revision = 0
         self.assemble()
         for mat, *_ in self._terms.values():
@@ -197,11 +200,16 @@ class FlowMatrices:
         return folded[0], folded[1], sx, sy
 
     def _element_dofs(self):
-        """For the owned and the mirror elements: global p rows (n x 4, -1 for a corner
-        beyond a mirror side, which PETSc skips), p columns (n x 4) and u columns (n x 8,
-        ordered ux0, uy0, ux1, uy1, ...) with corners folded onto their images, the sign of
-        each u column, and each element's source: the owned element whose coefficients it
-        takes (itself, or the neighbour across the mirror side)."""
+        """For the owned elements followed by the mirror elements: the global p indices of
+        their corners (n x 4, corners beyond a mirror side folded onto their images); for the
+        mirror elements only, their rows (-1 for a corner beyond the side, which PETSc skips)
+        and the sign of each u column (m x 8, ordered ux0, uy0, ux1, uy1, ...); and each
+        element's source: the owned element whose coefficients it takes (itself, or the
+        neighbour across the mirror side).  The u columns are 2 p + component (the two DMDAs
+        share ownership ranges, so da_u numbers node k's dofs 2 k and 2 k + 1); owned
+        elements have all rows and unit signs.  Nothing per element is stored that these
+        rules give, so the persistent index data is 16 bytes per element (a Q1 element's
+        4 x 8 Qt block alone would take 256)."""
         i, j = (a.ravel() for a in self.element_grid())
         mi, mj = self.mirror_element_grid()
         nx, ny = self.da_p.getSizes()
@@ -212,40 +220,90 @@ class FlowMatrices:
         source = np.concatenate([np.arange(i.size), (sj - j0) * (i1 - i0) + (si - i0)])
         ci = np.concatenate([i, mi]).reshape(-1, 1) + CORNERS[:, 0]
         cj = np.concatenate([j, mj]).reshape(-1, 1) + CORNERS[:, 1]
-        inside = (ci >= 0) & (ci < nx) & (cj >= 0) & (cj < ny)
-        fi, fj, sx, sy = self._fold(ci, cj)
-        cols_p = global_indices(self.da_p, fi, fj)
-        rows = np.where(inside, cols_p, -1)
-        cols_u = np.stack([global_indices(self.da_u, fi, fj, c) for c in (0, 1)], axis=-1)
-        signs = np.stack([sx, sy], axis=-1)
-        return rows, cols_p, cols_u.reshape(-1, 8), signs.reshape(-1, 8), source
+        fi, fj, sx, sy = self._fold(ci[i.size:], cj[i.size:])
+        inside = (ci[i.size:] >= 0) & (ci[i.size:] < nx) & (cj[i.size:] >= 0) & \
+            (cj[i.size:] < ny)
+        cols_p = np.concatenate([global_indices(self.da_p, i.reshape(-1, 1) + CORNERS[:, 0],
+                                                j.reshape(-1, 1) + CORNERS[:, 1]),
+                                 global_indices(self.da_p, fi, fj)]).reshape(-1, 4)
+        mirror_rows = np.where(inside, cols_p[i.size:], -1)
+        u_signs = np.stack([sx, sy], axis=-1).reshape(-1, 8)
+        return cols_p, mirror_rows, u_signs, source.astype(PETSc.IntType)
+
+    def _element_block(self, name, elements):
+        """Rows, columns and per-entry signs (None: all +1) of the selected elements (an
+        index array, increasing) for one term."""
+        _, _, u_columns = self._terms[name]
+        cols_p = self._cols_p[elements]
+        mirror = elements >= self._n_owned
+        rows = cols_p.copy()
+        signs = None
+        if mirror.any():
+            rows[mirror] = self._mirror_rows[elements[mirror] - self._n_owned]
+        if u_columns:
+            cols = (2 * cols_p[:, :, None] + np.arange(2, dtype=cols_p.dtype)).reshape(-1, 8)
+            if mirror.any():
+                signs = np.ones((elements.size, 8))
+                signs[mirror] = self._mirror_u_signs[elements[mirror] - self._n_owned]
+                signs = signs[:, None, :]
+            return rows, cols, signs
+        return rows, cols_p, None
 
     def _coefficient(self, value):
         return np.array(np.broadcast_to(np.asarray(value, dtype=float), self.element_shape))
 
+    #: elements per setValuesRCV call: bounds the transient value arrays (32 doubles an
+    #: element for Qt) to a few MB whatever the grid.
+    CHUNK = 1 << 15
+
     def _add(self, name, elements, factors):
-        """ADD factor_e * K_e of the selected elements (a boolean mask over owned and mirror
-        elements) to a matrix."""
-        mat, k_e, signs, rows, cols = self._terms[name]
-        if not elements.any():
-            return  # setValuesRCV divides by the number of blocks
-        values = factors[:, None, None] * k_e[None] * signs[elements]
-        mat.setValuesRCV(rows[elements], cols[elements], values.reshape(len(values), -1),
-                         addv=PETSc.InsertMode.ADD_VALUES)
+        """ADD factor_e * K_e of the selected elements (an increasing index array over owned
+        and mirror elements, with one factor each) to a matrix, in chunks."""
+        mat, k_e, _ = self._terms[name]
+        for start in range(0, elements.size, self.CHUNK):
+            chunk = slice(start, start + self.CHUNK)
+            rows, cols, signs = self._element_block(name, elements[chunk])
+            values = factors[chunk, None, None] * k_e[None]
+            if signs is not None:
+                values *= signs
+            mat.setValuesRCV(rows, cols, values.reshape(len(values), -1),
+                             addv=PETSc.InsertMode.ADD_VALUES)
 
     def assemble(self):
         """Build S, H and Qt from scratch out of the stored coefficients (collective)."""
-        every = np.ones(self._source.size, dtype=bool)
+        if self.S is None:
+            raise RuntimeError("the storage matrix was released: the coefficients are frozen")
+        every = np.arange(self._source.size)
         for name, (mat, *_) in self._terms.items():
             mat.zeroEntries()
             self._add(name, every, getattr(self, name).ravel()[self._source])
             mat.assemble()
         self.revision += 1
 
-    def momentum_coupling(self):
-        """The matrix whose transpose gives the pressure's force on the solid: Qm where the
-        momentum row has its own Biot coefficients (fracture elements), else Qt itself."""
-        return self.Qt if self.Qm is None else self.Qm
+    def divergence(self, du, out):
+        """out = Qt du: the flow row's volumetric term of a displacement increment (a global
+        vector of da_u). Collective."""
+        if self.coupling is None:
+            self.Qt.mult(du, out)
+            return out
+        return self.coupling.divergence(du, self.biot, out, key=("biot", self.revision))
+
+    def pressure_force(self, p, out):
+        """out = Q p (a global vector of da_u): the pressure's nodal force on the solid, with
+        the momentum row's own Biot coefficients where it has them (fracture elements).
+        Collective."""
+        momentum = self.momentum_biot is not None
+        if self.coupling is None:
+            (self.Qm if momentum else self.Qt).multTranspose(p, out)
+            return out
+        name = "momentum_biot" if momentum else "biot"
+        return self.coupling.pressure_force(p, getattr(self, name), out,
+                                            key=(name, self.revision))
+
+    def matrices(self):
+        """{name: matrix} of the assembled matrices (a checkpoint holds them)."""
+        names = {"S": self.S, "H": self.H, "Qt": self.Qt, "Qm": self.Qm}
+        return {name: mat for name, mat in names.items() if mat is not None}
 
     def update(self, changed, storage=None, mobility=None, biot=None, momentum_biot=None):
         """Change the coefficients of the elements marked in ``changed`` (a boolean array
@@ -253,20 +311,23 @@ class FlowMatrices:
         (new - old) K_e of those elements (and of the mirror elements that copy them) only.
         Collective; returns the number of changed elements over all ranks (0: nothing was
         done)."""
+        if self.S is None:
+            raise RuntimeError("the storage matrix was released: the coefficients are frozen")
         changed = np.asarray(changed, dtype=bool)
         if changed.shape != self.element_shape:
             raise ValueError(f"changed has shape {changed.shape}, not {self.element_shape}")
         n_changed = self.da_p.getComm().tompi4py().allreduce(int(changed.sum()))
         if n_changed == 0:
             return 0
-        touched = changed.ravel()[self._source]
+        touched = np.flatnonzero(changed.ravel()[self._source])
         for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot),
                             ("momentum_biot", momentum_biot)):
             if value is None:
                 continue
             old, new = getattr(self, name), self._coefficient(value)
-            difference = (new - old).ravel()[self._source]
-            self._add(name, touched, difference[touched])
+            if name in self._terms:
+                difference = (new - old).ravel()[self._source]
+                self._add(name, touched, difference[touched])
             old[changed] = new[changed]
         # Every rank assembles every matrix: assembly is collective, and a rank's changed
         # elements add to rows that other ranks own.
@@ -275,9 +336,23 @@ class FlowMatrices:
         self.revision += 1
         return n_changed
 
+    def release_storage(self):
+        """Free S once the solver has built its system from it, for flow whose coefficients
+        never change: the step itself needs only the system matrix, H and the coupling's
+        Biot coefficients (ThetaStep).
+        ``update`` and ``assemble`` are refused from then on."""
+        self.S.destroy()
+        self.S = None
+        del self._terms["storage"]
+        # what only assembly and updates read (about 40 bytes an element)
+        self._cols_p = self._mirror_rows = self._mirror_u_signs = self._source = None
+        self.storage = self.mobility = None
+
     def destroy(self):
         for mat, *_ in self._terms.values():
             mat.destroy()
+        if self.coupling is not None:
+            self.coupling.destroy()
 
 
 def add_side_flux(q, da, dx, side, flux):

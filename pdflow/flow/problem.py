@@ -41,6 +41,9 @@ class FlowProblem:
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
         self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                 dirichlet_values=flow_scene["drained_pressure"])
+        if not fractured:
+            # Coefficients that never change: the solver keeps its own system matrix.
+            self.matrices.release_storage()
         self.p = self.da.createGlobalVec()
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))
@@ -89,7 +92,7 @@ class FlowProblem:
         fractured body the momentum row keeps alpha_f = 1 in the fracture domain (the fluid in
         the crack loads its faces) while the flow row drops the volumetric coupling there.
         """
-        self.matrices.momentum_coupling().multTranspose(self.p, self.force_vec)
+        self.matrices.pressure_force(self.p, self.force_vec)
         return self.grid.vector_array(self.force_vec) / (self.grid.dx * self.grid.dx)
 
     def destroy(self):

@@ -10,16 +10,20 @@ time-dependent source should be passed as its theta-weighted value.
 
 Prescribed pressures p = g on a set of nodes are imposed symmetrically, so that CG applies:
 the system matrix A = S + theta dt H has those rows and columns replaced by the identity,
-and the right-hand side is lifted by A g, which can be folded into the two products the
-step needs anyway:
+and the right-hand side is lifted accordingly.  With p^n = g on the prescribed nodes (the
+step sets them first), the free rows of the right-hand side need only A and H:
 
-    b = S (p^n - g) - dt H ((1 - theta) p^n + theta g) + dt q - Q^T (u^n - u^{n-1}),
-    b = g on the prescribed nodes,
+    S (p^n - g) - dt H ((1 - theta) p^n + theta g) = A (p^n - g) - dt H p^n,
 
-because g is zero off them.  The system is divided by the mean diagonal of A: in SI units
-the entries of A are ~1e-17 (s h^2, dt k/mu_w), below the absolute zero-pivot tolerances
-of PETSc's factorisations (ICC, ILU), and a scalar factor changes no CG iterate.  The
-prescribed rows get the diagonal 1, so they neither dominate nor vanish in the residual.
+because p^n - g vanishes on the prescribed nodes, whose zeroed columns of A therefore do
+not matter.  So S is needed only to build A: a scene whose flow coefficients never change
+(no fracture) releases it after the first build (FlowMatrices.release_storage, about 110
+bytes a point).  The prescribed rows of b are g.
+
+The system is divided by the mean diagonal of A: in SI units the entries of A are ~1e-17
+(s h^2, dt k/mu_w), below the absolute zero-pivot tolerances of PETSc's factorisations
+(ICC, ILU), and a scalar factor changes no CG iterate.  The prescribed rows get the
+diagonal 1, so they neither dominate nor vanish in the residual.
 """
 
 import numpy as np
@@ -61,18 +65,15 @@ class ThetaStep:
         # S and H share the Q1 pattern; keep it through zeroRowsColumns so that the next
         # rebuild is a copy of values.
         self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
-        self._rhs, self._work, self._flux = S.createVecLeft(), S.createVecLeft(), S.createVecLeft()
-        self._prescribed = S.createVecLeft()
-        self._free = S.createVecLeft()
-        self._du = matrices.Qt.createVecRight()
+        self._rhs, self._work = S.createVecLeft(), S.createVecLeft()
+        self._du = matrices.da_u.createGlobalVec()
         self._rows = np.asarray(dirichlet_rows, dtype=PETSc.IntType)
-        self._free.set(1.0)
-        self._free.setValues(self._rows, np.zeros(self._rows.size))
-        self._free.assemble()
         self.set_dirichlet_values(dirichlet_values)
         self._built_revision = None
+        self._build_system()
         self.ksp = self._create_ksp()
         self.iterations, self.total_iterations, self.reason = 0, 0, None
+        self.solves, self.max_iterations = 0, 0
 
     def _create_ksp(self):
         ksp = PETSc.KSP().create(comm=self.A.getComm())
@@ -93,11 +94,13 @@ class ThetaStep:
         return ksp
 
     def set_dirichlet_values(self, values):
-        """Set the prescribed pressures g on the rows given at construction (collective)."""
-        self._prescribed.zeroEntries()
-        values = np.broadcast_to(np.asarray(values, dtype=float), self._rows.shape)
-        self._prescribed.setValues(self._rows, values)
-        self._prescribed.assemble()
+        """Set the prescribed pressures g on the rows given at construction."""
+        self._g = np.array(np.broadcast_to(np.asarray(values, dtype=float), self._rows.shape))
+
+    def _set_prescribed(self, vec, values):
+        """vec = values on the prescribed rows (owned: the assembly sends nothing)."""
+        vec.setValues(self._rows, np.broadcast_to(values, self._rows.shape))
+        vec.assemble()
 
     def set_timestep(self, dt):
         """Change dt; the system matrix is rebuilt at the next step."""
@@ -107,6 +110,9 @@ class ThetaStep:
     def _build_system(self):
         """A = (S + theta dt H) / mean diagonal, prescribed rows and columns set to I."""
         m = self.matrices
+        if m.S is None:
+            raise RuntimeError("the flow system must be rebuilt, but the storage matrix was "
+                               "released (FlowMatrices.release_storage)")
         same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
         m.S.copy(self.A, structure=same)
         self.A.axpy(self.theta * self.dt, m.H, structure=same)
@@ -118,28 +124,25 @@ class ThetaStep:
         self._built_revision = m.revision
 
     def step(self, p, q=None, u_now=None, u_prev=None):
-        """Overwrite p = p^n with p^{n+1}; q: nodal sources [m^2/s] or None; u_now, u_prev:
+        """Overwrite p = p^n with p^{n+1} (its prescribed nodes are set to g first); q: nodal sources [m^2/s] or None; u_now, u_prev:
         u^n and u^{n-1} on da_u, or None for no coupling.  Returns the KSP iterations."""
         if self._built_revision != self.matrices.revision:
             self._build_system()
-        m, rhs, work, dt, theta = self.matrices, self._rhs, self._work, self.dt, self.theta
+        m, rhs, work, dt = self.matrices, self._rhs, self._work, self.dt
+        self._set_prescribed(p, self._g)                   # p^n = g on the prescribed nodes
         p.copy(work)
-        work.axpy(-1.0, self._prescribed)
-        m.S.mult(work, rhs)
-        work.axpby(1.0, 1.0 - theta, self._prescribed)   # (1 - theta) p^n + theta g
-        m.H.mult(work, self._flux)
-        rhs.axpy(-dt, self._flux)
+        self._set_prescribed(work, 0.0)                    # p^n - g
+        self.A.mult(work, rhs)                             # scale A (p^n - g)
+        m.H.mult(p, work)
+        rhs.axpy(-dt * self._scale, work)
         if q is not None:
-            rhs.axpy(dt, q)
+            rhs.axpy(dt * self._scale, q)
         if u_now is not None:
             u_now.copy(self._du)
             self._du.axpy(-1.0, u_prev)
-            m.Qt.mult(self._du, work)
-            rhs.axpy(-1.0, work)
-        rhs.pointwiseMult(rhs, self._free)
-        rhs.axpby(1.0, self._scale, self._prescribed)
-        p.pointwiseMult(p, self._free)
-        p.axpy(1.0, self._prescribed)
+            m.divergence(self._du, work)
+            rhs.axpy(-self._scale, work)
+        self._set_prescribed(rhs, self._g)
         self.ksp.solve(rhs, p)
         self._check_convergence()
         return self.iterations
@@ -148,6 +151,8 @@ class ThetaStep:
         reason = self.ksp.getConvergedReason()
         self.iterations = self.ksp.getIterationNumber()
         self.total_iterations += self.iterations
+        self.solves += 1
+        self.max_iterations = max(self.max_iterations, self.iterations)
         self.reason = _REASONS.get(reason, str(reason))
         if reason < 0:
             raise FlowSolveError(
@@ -156,8 +161,17 @@ class ThetaStep:
                 f"{self.ksp.getResidualNorm():.3e}"
             )
 
+    def statistics(self):
+        """The solver and its iteration counts so far, for a run's summary (collective-free:
+        every rank holds the same counts)."""
+        return {"ksp_type": self.ksp.getType(), "pc_type": self.ksp.getPC().getType(),
+                "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
+                "iterations_total": self.total_iterations,
+                "iterations_mean": self.total_iterations / max(self.solves, 1),
+                "iterations_max": self.max_iterations}
+
     def destroy(self):
         self.ksp.destroy()
         self.A.destroy()
-        for v in (self._rhs, self._work, self._flux, self._prescribed, self._free, self._du):
+        for v in (self._rhs, self._work, self._du):
             v.destroy()

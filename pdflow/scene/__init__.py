@@ -15,7 +15,8 @@ import yaml
 
 from pdflow.errors import SceneError
 from pdflow.scene.definition import SCENE, STIFFEST
-from pdflow.scene.schema import ListOf, Vector, is_index, lookup_node, shown, validate_node
+from pdflow.scene import units
+from pdflow.scene.schema import ListOf, Vector, is_index, lookup_node, shown
 
 BUILTIN_PACKAGE = "pdflow.scene.builtin"
 
@@ -198,12 +199,17 @@ def list_index(items, parts):
 
 
 def load_scene(name_or_path=DEFAULT_SCENE, overrides=()):
-    """Resolve a scene: read it, apply ``--set`` overrides, validate it whole."""
+    """Resolve a scene: read it, apply ``--set`` overrides (in the scene's units), validate
+    it whole and convert it to SI (``pdflow.scene.units``)."""
     raw = read_raw(name_or_path)       # parsed afresh: the overrides may edit it in place
     for text in overrides:
         apply_override(raw, *parse_override(text))
-    scene = validate_node(SCENE, raw, "")
-    check_combinations(scene)
+    system = units.system_of(raw)
+    scene = units.resolve(raw)
+    try:
+        check_combinations(scene)
+    except SceneError as err:
+        raise (err if system == "SI" else units.converted_note(err, system)) from None
     return scene
 
 

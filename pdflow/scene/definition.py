@@ -1,5 +1,8 @@
 """What a scene may say: every field with its SI unit, range, choices and default.
 
+A scene written in another unit system (``units``) is validated against this schema with
+every range converted to its units, then converted to SI (``pdflow.scene.units``).
+
 A scene is data. Sections a scene does not need are left out (``None`` once resolved) and
 the simulation built from it has nothing of them: no flow section, no flow solver.
 """
@@ -8,6 +11,7 @@ import math
 
 from pdflow.scene.schema import (Choice, Flag, ListOf, Number, NumberOr, Section, Tagged,
                                  Text, Vector)
+from pdflow.scene.units import SYSTEMS
 
 SIDES = ("left", "right", "bottom", "top")
 BOUNDARY_KINDS = ("free", "symmetry", "clamped")
@@ -195,7 +199,9 @@ SCENE = Section({
                              "with .)",
                  doc="also the default output folder pdflow-out/<name>"),
     "description": Text(default=""),
-    "units": Choice(("SI",), default="SI"),
+    "units": Choice(tuple(SYSTEMS), default="SI",
+                    doc="the units of every number of the scene: SI, or mm, ms, MPa "
+                        "(converted to SI on load; pdflow.scene.units lists each field's)"),
     "study": Choice(("dynamic", "patch-test"), default="dynamic"),
     "domain": DOMAIN,
     "grid": GRID,

@@ -34,8 +34,13 @@ from pdflow.errors import InstabilityError
 # Measured on the 400 x 160 forerunning grid (dt = 1e-7 s, theta = 0.5, one rank): CG with
 # block Jacobi / ICC(0) took 20 iterations and 22 ms a step, 26 ms when the coefficients had
 # changed; Jacobi 64 iterations, 36 ms; GAMG 10 iterations, 44 ms, 61 ms after a change.
+# ICC(1) (one level of fill) against ICC(0), -n 2, same run: forerunning-injection's first
+# 1000 steps (crack contrast 1e4 in permeability) 22 against 39 iterations a step, flow
+# solve 76 against 99 s; the unfractured 1e6-point benchmark 7.4 against 11.3 iterations,
+# 0.39 against 0.45 s a step, for 32 more bytes a point. ICC(2): 16 iterations but 148 s
+# (the fill costs more than the iterations it saves).
 KSP_DEFAULTS = {"ksp_type": "cg", "pc_type": "bjacobi", "sub_pc_type": "icc",
-                "rtol": 1e-10, "max_it": 10000}
+                "sub_pc_factor_levels": 1, "rtol": 1e-10, "max_it": 10000}
 
 _REASONS = {
     getattr(PETSc.KSP.ConvergedReason, name): name
@@ -91,6 +96,8 @@ class ThetaStep:
             sub_options = PETSc.Options("flow_sub_")
             if not sub_options.hasName("pc_type"):
                 sub_options["pc_type"] = KSP_DEFAULTS["sub_pc_type"]
+                if not sub_options.hasName("pc_factor_levels"):
+                    sub_options["pc_factor_levels"] = KSP_DEFAULTS["sub_pc_factor_levels"]
         return ksp
 
     def set_dirichlet_values(self, values):
@@ -164,7 +171,16 @@ class ThetaStep:
     def statistics(self):
         """The solver and its iteration counts so far, for a run's summary (collective-free:
         every rank holds the same counts)."""
-        return {"ksp_type": self.ksp.getType(), "pc_type": self.ksp.getPC().getType(),
+        pc = self.ksp.getPC()
+        sub = None
+        if pc.getType() == "bjacobi":
+            # as the blocks read it from the options database (petsc4py 3.18 has no
+            # PCBJacobiGetSubKSP)
+            options = PETSc.Options("flow_sub_")
+            sub = options.getString("pc_type", "ilu")
+            if sub in ("icc", "ilu"):
+                sub += f"({options.getInt('pc_factor_levels', 0)})"
+        return {"ksp_type": self.ksp.getType(), "pc_type": pc.getType(), "sub_pc": sub,
                 "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
                 "iterations_total": self.total_iterations,
                 "iterations_mean": self.total_iterations / max(self.solves, 1),

@@ -1,15 +1,30 @@
 """Solid boundary conditions applied non-locally: the outer ghost frame of each local array,
-a layer of width delta outside the body, is filled by the side's rule.
+a layer of width g (the family's reach, delta rounded down to points) outside the body, is
+filled by the side's rule.
 
 - ``free``: the frame holds no material (V = 0): the bonds that would cross the side are
   absent and the surface is traction free (with the usual PD surface effect).
 - ``symmetry``: the frame mirrors the body about the side, normal displacement odd and
-  tangential even. It is a roller (no normal motion, no shear traction) and, being an exact
-  mirror, has no surface effect; a symmetry plane of a half model and the sides of a 1D
-  column or strip are exact uses.
-- ``clamped``: the frame mirrors the body with both displacement components odd, so the
-  displacement vanishes on the side. Scalars (dilatation, pressure) are mirrored even, which
-  is exact for ``symmetry`` and an approximation of the fictitious layer for ``clamped``.
+  tangential even, scalars (dilatation, weighted volume, pressure) even. It is a roller (no
+  normal motion, no shear traction) and, being an exact mirror, has no surface effect; a
+  symmetry plane of a half model and the sides of a 1D column or strip are exact uses.
+- ``clamped``: the standard PD fictitious fixed layer. The frame points are material
+  (V = dx^2) held at u = 0 (and v = 0), and their dilatation theta_j and weighted volume m_j
+  are their own, over their families truncated at the frame's outer edge, with the body's
+  quadrature factors and bond flags (pdflow.peridynamics.layer, called by the solid after
+  the dilatation pass). The force on the body is then minus the gradient of the energy of
+  body + layer, so the stiffness on the free DOFs is symmetric, cracked or not. (An earlier
+  version mirrored the body with both components odd and theta, m even: an odd mirror whose
+  frame copies an interior theta is the energy of no body; its stiffness was non-symmetric
+  and, once cracked, had complex eigenvalues: energy growth at any dt.)
+
+  Other scalars at a clamped side keep the even mirror of ``fill_scalar_frame``: the point
+  volumes (V = dx^2) and the pore pressure of the PD coupling term. The pressure is a given
+  field in the solid's step (it is not a function of u), so its frame value does not enter
+  the stiffness; mirrored even it matches the flow's mirror elements (p folded even) and a
+  uniform p exerts no force on the points beside the side, as in the continuum where u is
+  prescribed on the side; p = 0 in the frame would put a spurious alpha p / delta force on
+  them (and with drained sides, as in the forerunning scenes, p is about 0 there anyway).
 
 Mirror image of point index i across the low side is -1 - i, across the high side 2 n - 1 - i
 (the side lies half a spacing beyond the outermost points). Only ranks touching a side fill
@@ -19,8 +34,23 @@ it; a rank's owned width is at least the ghost width, so the mirrored points are
 import numpy as np
 
 #: sign of each displacement component in the mirror, per kind, for a side normal to x.
+#: The solid's frame at a clamped side is the fixed layer (u = 0, ``FIXED``) and does not use
+#: its entry; the flow's mirror elements do (pdflow.flow.problem.mirror_signs), and for them
+#: a clamped side stays the odd fold (-1, -1), deliberately not u = 0 beyond (0, 0):
+#: - the Q1 element straddling the side stands for the continuum condition u = 0 on the
+#:   side line, half a cell beyond the boundary nodes: the odd ghost gives it (u = 0 midway),
+#:   u = 0 at the layer nodes a cell away would leave u_0 / 2 on the side;
+#: - the mirror elements count the image half of p (even) only through the u columns folded
+#:   with the mirror's signs (the flow has rows for the real nodes only). With the odd fold a
+#:   uniform p pushes on no node, as in the continuum with u prescribed on the side; with
+#:   (0, 0) it pushes every node beside the side towards it by alpha p dx / 2
+#:   (tests/test_clamped_layer.py), a spurious load on the free points there.
+#: Either way the momentum row uses the transpose of the flow row's Qt, so the coupled
+#: operator stays symmetric; the choice is one of accuracy.
 NORMAL_X_SIGNS = {"symmetry": (-1.0, 1.0), "clamped": (-1.0, -1.0)}
 NORMAL_Y_SIGNS = {"symmetry": (1.0, -1.0), "clamped": (-1.0, -1.0)}
+#: kinds whose vector (displacement, velocity) frame is the fixed layer, held at zero
+FIXED = ("clamped",)
 
 
 def side_slices(side, g, n_local):
@@ -55,7 +85,7 @@ def fill_frame(array, grid, kinds, signs_x=None, signs_y=None):
 
 
 def mirror(array, ghost, source, kind, signs):
-    if kind == "free":
+    if kind == "free" or (signs is not None and kind in FIXED):
         array[ghost] = 0.0
     elif signs is None:
         array[ghost] = array[source]
@@ -64,17 +94,20 @@ def mirror(array, ghost, source, kind, signs):
 
 
 def fill_vector_frame(array, grid, kinds):
-    """Displacement or velocity: mirror signs by side orientation and kind."""
+    """Displacement or velocity: mirror signs by side orientation and kind; zero in the
+    fixed layer of a clamped side."""
     fill_frame(array, grid, kinds, NORMAL_X_SIGNS, NORMAL_Y_SIGNS)
 
 
 def fill_scalar_frame(array, grid, kinds):
-    """Dilatation, pressure, weighted volume: even mirror (free sides zero)."""
+    """Dilatation, pressure, weighted volume: even mirror (free sides zero). At a clamped
+    side the solid then overwrites dilatation and 1/m with the fixed layer's own."""
     fill_frame(array, grid, kinds)
 
 
 def point_volumes(grid, kinds):
-    """V_j over the local array: dx^2 for material (body or mirrored frame), 0 where absent."""
+    """V_j over the local array: dx^2 for material (body, mirrored frame or fixed layer), 0
+    where absent (free sides, and the corners beside them)."""
     vol = np.full(grid.local_shape, grid.dx * grid.dx)
     fill_scalar_frame(vol, grid, kinds)
     return vol

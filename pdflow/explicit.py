@@ -112,10 +112,13 @@ class Snapshot:
         raise KeyError(f"no field {name!r} in this model")
 
     def local_energies(self):
-        """This rank's (kinetic, strain) energy per unit thickness at t_n, J/m."""
+        """This rank's (kinetic, strain) energy per unit thickness at t_n, J/m; the strain
+        energy includes the fixed layer of clamped sides, whose bonds to the body store
+        energy too (without it the conserved sum would not be conserved)."""
         model = self.model
         V = model.grid.dx * model.grid.dx
         kinetic = 0.5 * model.rho * V * float(np.sum(self.v_minus * self.v_plus))
         with model.stages("Energy"):
             W = model.solid.strain_energy_density_of_last_force()
-        return kinetic, float(np.sum(W)) * V
+            layer = model.solid.layer_strain_energy_of_last_force()
+        return kinetic, float(np.sum(W)) * V + layer

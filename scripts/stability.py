@@ -758,9 +758,10 @@ def case_assembled_bound(base):
     small = ["domain.width=0.05", "domain.height=0.045"]
     sym = ["boundaries.left=symmetry", "boundaries.right=symmetry",
            "boundaries.bottom=symmetry", "boundaries.top=symmetry"]
+    clamped = ["boundaries.left=symmetry", "boundaries.bottom=clamped", "boundaries.top=clamped"]
     ratios = {}
     for label, overrides in (("free m_r=2", []), ("free m_r=2.5", ["grid.m_r=2.5"]),
-                             ("symmetry m_r=2", sym)):
+                             ("symmetry m_r=2", sym), ("clamped top/bottom m_r=2", clamped)):
         true, lattice = assembled_stable_step(scene, small + overrides)
         ratios[label] = true / lattice
     checks = [at_least(f"true bound / dt_crit, {label}", r, 0.999) for label, r in ratios.items()]
@@ -776,7 +777,11 @@ def case_clamped_cracked_energy(base):
                  "initial.velocity={amplitude: [0.0, 0.1], center: [0.3, 0.25], width: 0.03}"]
     run = pdflow(base / "run", "forerunning-dry", overrides)
     checks = []
-    outcome, key = energy_case(run, checks, 1.0)
+    # Clamped top and bottom are fixed layers (pdflow.peridynamics.layer): the stiffness is
+    # symmetric with a real spectrum, cracked or not. The history's strain energy is the
+    # body's, without the layer points' own, which takes and gives back about 2 % of E0 here
+    # (with it the drift is 6e-4); the odd mirror the layer replaced grew 3e8-fold.
+    outcome, key = energy_case(run, checks, 0.05)
     return Outcome(outcome, "no load, 0.1 m/s kick, dt auto, 2 ms: " + key, checks,
                    [run.command])
 
@@ -880,11 +885,10 @@ CASES = [
     Case("dt-auto-free-body-mr2.5", "dt = auto, dry free body at m_r = 2.5 (5 ms)",
          "auto (0.9 dt_crit) is safe: runs with energy drift < 1e-3", case_dt_auto_free_mr25),
     Case("assembled-bound", "2/omega_max of the assembled finite body vs dt_crit",
-         "dt_crit is a bound: the ratio >= 1 for free and symmetry sides", case_assembled_bound),
+         "dt_crit is a bound: the ratio >= 1 for free, symmetry and clamped sides",
+         case_assembled_bound),
     Case("clamped-cracked-energy", "forerunning-dry at dx = 1 cm, no load, small kick, dt auto",
-         "bounded energy (drift < 100 %), or exit 3", case_clamped_cracked_energy,
-         known_bug="clamped ghost fill makes K non-symmetric; with the initial crack it has "
-                   "complex eigenvalues: growth at any dt, exit 0"),
+         "bounded energy (drift < 5 %), or exit 3", case_clamped_cracked_energy),
     Case("crack-face-1.5GPa", "crack-face load 1.5 GPa, forerunning-saturated (coarse, 0.2 ms)",
          RULE, case_crack_face_15gpa),
     Case("crack-face-1.5GPa-anywhere", "1.5 GPa with bonds free to break anywhere "

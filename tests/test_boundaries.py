@@ -43,7 +43,10 @@ def test_free_sides_do_have_a_surface_effect():
     assert np.abs(f[:, 8:-8]).max() > 1e-3 * scale
 
 
-@pytest.mark.parametrize("kind, signs", [("symmetry", (1.0, -1.0)), ("clamped", (-1.0, -1.0))])
+# A clamped side's frame is the fixed layer held at u = 0 (signs 0, 0). It used to be the odd
+# mirror (-1, -1) with theta and m mirrored even, which is the energy of no body: the
+# stiffness was non-symmetric (tests/test_clamped_layer.py).
+@pytest.mark.parametrize("kind, signs", [("symmetry", (1.0, -1.0)), ("clamped", (0.0, 0.0))])
 def test_mirror_signs_on_the_bottom_side(kind, signs):
     grid, _, solid = solid_for({"bottom": kind})
     g = grid.ghost
@@ -64,3 +67,27 @@ def test_point_volumes_vanish_outside_free_sides_only():
     assert np.all(vol[:g, g:-g] == V)            # bottom, symmetry
     assert np.all(vol[-g:, :] == 0.0)            # top, free, corners included
     assert np.all(vol[:g, :g] == 0.0)            # corner beside the free left side
+
+
+def test_clamped_frame_is_a_fixed_layer_with_its_own_dilatation():
+    """u = 0 in the clamped frame, corners included; theta there is the layer points' own
+    (bonds to the body only: e = 0 between layer points), not the even mirror of the body's;
+    1/m there is that of the layer point's family, truncated at the frame's outer edge."""
+    grid, family, solid = solid_for({"bottom": "clamped", "top": "clamped",
+                                     "left": "symmetry", "right": "free"})
+    g = grid.ghost
+    u = homogeneous(grid, 1e-6, 2e-6)
+    solid.force(u)
+    if not grid.touches["bottom"]:
+        return
+    frame = grid.vector_array(solid.u_local)
+    assert np.all(frame[:g] == 0.0)
+    theta = solid.theta
+    assert np.abs(theta[:g, g:-g]).max() > 0.0
+    assert not np.allclose(theta[g - 1, g:-g], theta[g, g:-g])           # not mirrored
+    if grid.touches["left"]:
+        assert np.array_equal(theta[:g, :g], theta[:g, 2 * g - 1:g - 1:-1])  # symmetry corner
+    if grid.touches["right"]:
+        assert np.all(theta[:g, -g:] == 0.0)                              # free corner
+    m = 1.0 / solid.inv_m[:g, g:-g]
+    assert np.all(m[0] < m[g - 1]) and np.all(m[g - 1] < family.weighted_volume_full())

@@ -26,9 +26,11 @@ checks (value against bound); the test asserts every one of them. What they asse
 - dt-0.99-saturated: exit 0, solid energy <= the load's work P W max|u_top|, no growth in
   the last quarter (<= 1.5 x), errors against the exact column still <= 5e-3 / 3e-3.
 - dt-1.01-saturated: exit 2 naming time.dt, nothing written.
-- dt-0.99-free-body, dt-0.95-free-body, dt-auto-free-body-mr2.5, assembled-bound,
-  clamped-cracked-energy: bounded energy (or exit 3 where allowed), the assembled body's
-  2 / omega_max >= dt_crit. Known bugs (see each case's ``known_bug``).
+- dt-0.99-free-body, dt-0.95-free-body, dt-auto-free-body-mr2.5, assembled-bound:
+  bounded energy (or exit 3 where allowed), the assembled body's 2 / omega_max >= dt_crit.
+- clamped-cracked-energy: exit 0 or 3, energy drift <= 5 % over 2 ms of the cracked
+  forerunning specimen with clamped top and bottom (fixed layers: symmetric stiffness; it
+  was a strict xfail while clamped sides were an odd mirror, drift 3e8 E0).
 - crack-face-1.5GPa, crack-face-1.5GPa-anywhere, injection-100: exit 0 or 3; every field
   written and the history finite, damage in [0, 1]; exit 0 with summary status done, exit 3
   with step, time, field and node in the message and summary status unstable.

@@ -67,13 +67,20 @@ class BondState:
 
 def crossing_masks(grid, family, line_y):
     """(K, ny_l, nx_l) booleans: bond k of an owned point crosses y = line_y; and the x of
-    the bond's midpoint (K, ny_l, nx_l)."""
-    x, y = grid.owned_coordinates()
-    crossing = np.zeros((family.size,) + x.shape, dtype=bool)
-    midpoint = np.zeros((family.size,) + x.shape)
+    the bond's midpoint (K, ny_l, nx_l).
+
+    Both are computed from the grid indices so that a bond's two ends get the same numbers
+    bit for bit (the neighbour's height as its own coordinate, the midpoint as
+    (2 i + 1 + di) dx / 2): with y + dj dx and x + di dx / 2 they could differ by an ulp, and
+    an initial crack ending on a bond's midpoint cut that bond at one end only (a bond
+    broken one way: non-symmetric stiffness)."""
+    _, y = grid.owned_coordinates()
+    i, j = np.meshgrid(np.arange(grid.xs, grid.xe), np.arange(grid.ys, grid.ye))
+    crossing = np.zeros((family.size,) + y.shape, dtype=bool)
+    midpoint = np.zeros((family.size,) + y.shape)
     for k, (di, dj) in enumerate(family.offsets):
-        crossing[k] = crosses_line(y, y + dj * grid.dx, line_y)
-        midpoint[k] = x + 0.5 * di * grid.dx
+        crossing[k] = crosses_line(y, (j + dj + 0.5) * grid.dx, line_y)
+        midpoint[k] = (2 * i + 1 + di) * (0.5 * grid.dx)
     return crossing, midpoint
 
 

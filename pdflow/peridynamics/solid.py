@@ -2,7 +2,9 @@
 
 ``Solid.force(u)`` takes the displacement as a global Vec of the vector DMDA and returns the
 internal force density at the owned points: one halo exchange of u, the dilatation pass, one
-halo exchange of the dilatation, the force pass. The kernel itself knows nothing of MPI; this
+halo exchange of the dilatation, the fixed layers' dilatation at clamped sides (layer.py: a
+small numpy pass over the frame and one message to each neighbour along the side), the force
+pass. The kernel itself knows nothing of MPI; this
 class knows nothing of time. The kernel is the compiled one (``kernels.osb_fast``) when it is
 built, else the numpy reference (``osb``): the same values to round-off.
 """
@@ -11,6 +13,7 @@ import numpy as np
 
 from pdflow import boundaries
 from pdflow.peridynamics import kernels, osb
+from pdflow.peridynamics.layer import FixedLayer
 from pdflow.peridynamics.kernels import osb_fast
 
 
@@ -28,6 +31,9 @@ class Solid:
         self.scalar_local = grid.da_scalar.createLocalVec()
         self.m_owned = osb.weighted_volume(self.vol, family, grid.owned)
         self.inv_m = osb.inverse_weighted_volume(self.ghosted_scalar(self.m_owned))
+        # clamped sides: the frame is a fixed layer with its own m and theta (layer.py)
+        self.layer = FixedLayer(grid, family, self.kinds, self.vol, bonds)
+        self.layer.fill_inverse_weighted_volume(self.inv_m)
         self.theta = np.zeros(grid.local_shape)
         self.fast = kernels.available()
         self.kernel = osb_fast if self.fast else osb
@@ -83,6 +89,7 @@ class Solid:
         u = self.ghosted_displacement(u_global)
         passes = self.dilatation if self.bonds is None else self.break_bonds_and_dilatation
         self.theta = self.ghosted_scalar(passes(u, out=self.theta_owned))
+        self.layer.fill_dilatation(self.theta, u, self.intact)
         args = (u, self.vol, self.theta, self.inv_m, self.material, self.family,
                 self.grid.owned, pressure, alpha, self.intact)
         if self.fast:
@@ -109,6 +116,12 @@ class Solid:
         return self.kernel.strain_energy_density(u, self.vol, self.theta[self.grid.owned],
                                                  self.m_owned, self.material, self.family,
                                                  self.grid.owned, self.intact)
+
+    def layer_strain_energy_of_last_force(self):
+        """Strain energy (J/m) of this rank's fixed-layer points (clamped sides) at the last
+        ``force`` call: part of the energy the step conserves, 0 without clamped sides."""
+        u = self.grid.vector_array(self.u_local)
+        return self.layer.strain_energy(u, self.theta, self.material)
 
     def destroy(self):
         for vec in (self.u_local, self.scalar_global, self.scalar_local):

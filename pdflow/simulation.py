@@ -36,7 +36,12 @@ from pdflow.profiling import Stages
 from pdflow.scene import dump_scene
 from pdflow.scene.definition import DT_AUTO_FRACTION
 from pdflow.stability import stable_step, surface_factor, undrained_stable_step
-from pdflow.stepper import HealthCheck, Interrupted, Stepper
+from pdflow.stepper import GrowthDetector, HealthCheck, Interrupted, Stepper
+
+
+# |p| beyond this many times the scene's largest modulus or prescribed pressure is a blow-up
+# (DynamicRun.health, pressure_scale)
+PRESSURE_LIMIT_FACTOR = 1.0e3
 
 
 def material_of(scene):
@@ -171,10 +176,47 @@ class DynamicRun:
         return profile[..., None] * np.asarray(spec["amplitude"])
 
     def health(self):
+        """The health check of the run: field limits, the fields in the order a step makes
+        them (the pressure first in a staggered step), and the growth detector.
+
+        The limits only name a blow-up; they lie far beyond anything the scene can do: |u|
+        the domain's diagonal, |v| the P-wave speed (a particle faster than the waves that
+        carry its motion), |p| PRESSURE_LIMIT_FACTOR (1e3) times the largest of the scene's
+        moduli and prescribed pressures (``pressure_scale``). The growth detector catches an
+        unstable run long before any of them (stepper.GrowthDetector)."""
         dom = self.scene["domain"]
         limits = {"displacement": float(np.hypot(dom["width"], dom["height"])),
                   "velocity": self.material.p_wave_speed}
-        return HealthCheck(self.comm, self.grid, limits)
+        if self.poro is not None:
+            limits["pressure"] = PRESSURE_LIMIT_FACTOR * self.pressure_scale()
+        growth = GrowthDetector(onsets=self.onset_steps())
+        return HealthCheck(self.comm, self.grid, limits, self.health_fields, growth)
+
+    def health_fields(self, model):
+        fields = {"pressure": self.flow.pressure()} if self.poro is not None else {}
+        fields.update(velocity=model.v_half, displacement=model.displacement())
+        return fields
+
+    def pressure_scale(self):
+        """The largest pressure the scene sets or implies: the skeleton's E and the fluid's
+        K_w (a pore pressure far beyond them means strains or fluid volume changes far
+        beyond 1), the tractions and crack pressures, a body force over the domain's size,
+        and the drained pressure."""
+        scene, flow = self.scene, self.scene["flow"]
+        size = max(scene["domain"]["width"], scene["domain"]["height"])
+        values = [self.material.E, flow["fluid_bulk_modulus"], abs(flow["drained_pressure"])]
+        for load in scene["loads"]:
+            value = float(np.max(np.abs(load["value"])))
+            values.append(value * size if load["type"] == "body-force" else value)
+        return max(values)
+
+    def onset_steps(self):
+        """Steps at which a load or a source switches on: motion may start from rest there,
+        growing like a power law (``GrowthDetector``)."""
+        starts = [load["start"] for load in self.scene["loads"]]
+        if self.scene["flow"] is not None:
+            starts += [source["start"] for source in self.scene["flow"]["sources"]]
+        return [int(np.ceil(s / self.dt - 1e-9)) for s in starts]
 
     def say(self, text):
         if self.comm.rank == 0:
@@ -260,6 +302,8 @@ class DynamicRun:
             "wall_time": wall,
             "time_per_stage": self.stages.slowest_rank_totals(self.comm),
             "memory": memory_use(self.comm, self.grid.points),
+            "health": stepper.health.summary(),
+            "flow_solver": self.flow.solver.statistics() if self.poro is not None else None,
             "results": self.results(sink.history) if status == "done" else {},
         })
         return summary
@@ -291,12 +335,63 @@ class DynamicRun:
                                                      self.material, self.family.horizon,
                                                      "printed")}
         if self.scene["output"]["energy"]:
-            total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
-            scale = np.abs(total).max()
-            results["energy"] = {"initial": total[0], "final": total[-1],
-                                 "max_relative_drift": float(np.abs(total - total[0]).max()
-                                                             / scale) if scale else 0.0}
+            results["energy"] = self.energy_result(history)
         return results
+
+    def energy_measure(self):
+        """What the energy result can measure here: ("drift", note) when nothing drives the
+        run; ("balance", note) when loads drive it and their work is known in closed form;
+        (None, reason) otherwise. The scheme conserves E = K + U up to round-off for a linear
+        free body, and E(t) - E(0) = W_ext(t) exactly for constant loads, with
+        W_ext = sum_i V b_i . u_i when every load acts from t = 0 (u(0) = 0)."""
+        scene = self.scene
+        flow = scene["flow"]
+        sources = bool(flow and (flow["sources"] or flow["drained_pressure"] != 0.0))
+        if not scene["loads"] and not sources:
+            note = "no load or source: E = kinetic + strain energy is conserved; " \
+                   "max_relative_drift = max |E - E(0)| / max |E|"
+            if flow:
+                note += " (saturated: the solid also exchanges energy with the pore fluid " \
+                        "and Darcy flow dissipates it, so the drift is not the scheme's alone)"
+            return "drift", note
+        if sources:
+            return None, ("driven by the pore fluid (sources or drained pressure): the work done "
+                          "on the solid is the pressure's, which is not tracked")
+        if flow:
+            return None, ("saturated: the pore pressure works on the solid and Darcy flow "
+                          "dissipates, so the solid's energy is not balanced by the loads' work "
+                          "alone (external_work_final is the loads' work)")
+        if not self.tracks_external_work():
+            return None, ("a load switches on after t = 0: its work would need u at that time, "
+                          "which is not kept")
+        note = ("loaded: the energy grows by the loads' work; max_relative_imbalance = "
+                "max |E - E(0) - W_ext| / max |E|, W_ext = sum V b . u")
+        if self.crack is not None:
+            note += " (bond breaking dissipates energy, which the imbalance includes)"
+        return "balance", note
+
+    def tracks_external_work(self):
+        """The history has an external_work column: loads, all acting from t = 0."""
+        loads = self.scene["loads"]
+        return bool(self.scene["output"]["energy"] and loads and
+                    all(load["start"] <= 0.0 for load in loads))
+
+    def energy_result(self, history):
+        total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
+        scale = float(np.abs(total).max())
+        measure, note = self.energy_measure()
+        result = {"measure": measure, "initial": total[0], "final": total[-1],
+                  "max_relative_drift": None, "reason": note}
+        if measure == "drift":
+            result["max_relative_drift"] = float(np.abs(total - total[0]).max() / scale) \
+                if scale else 0.0
+        if "external_work" in history.columns:
+            work = np.asarray(history.column("external_work"))
+            result["external_work_final"] = float(work[-1])
+            if measure == "balance":
+                imbalance = np.abs(total - total[0] - work).max()
+                result["max_relative_imbalance"] = float(imbalance / scale) if scale else 0.0
+        return result
 
     def exact_column(self):
         """The u-p column of the scene's parameters (a dry scene: alpha = 0)."""
@@ -419,7 +514,15 @@ def describe_results(results):
                      + "".join(f"; at {e['time']:.4g} s, {e['distance_ahead']:.4g} m ahead"
                                for e in events))
     if "energy" in results:
-        lines.append(f"energy: max relative drift {results['energy']['max_relative_drift']:.3e}")
+        e = results["energy"]
+        if e["measure"] == "drift":
+            lines.append(f"energy: max relative drift {e['max_relative_drift']:.3e}")
+        elif e["measure"] == "balance":
+            lines.append(f"energy balance: max |E - E(0) - W_ext| / max |E| = "
+                         f"{e['max_relative_imbalance']:.3e} (W_ext = "
+                         f"{e['external_work_final']:.4g} J/m at the end)")
+        else:
+            lines.append(f"energy: no drift or balance ({e['reason']})")
     return lines
 
 
@@ -462,8 +565,14 @@ class OutputSink:
         self.energy = run.scene["output"]["energy"]
         if self.energy:
             columns += ["kinetic_energy", "strain_energy"]
+        self.external_work = run.tracks_external_work()
+        if self.external_work:
+            columns += ["external_work"]
         if run.crack is not None:
             columns += ["crack_length", "broken_bonds"]
+        self.flow_solver = run.flow.solver if run.poro is not None else None
+        if self.flow_solver is not None:
+            columns += ["flow_iterations"]   # KSP iterations of the step before the row
         self.history = History(comm, os.path.join(outdir, "history.csv"), columns,
                                rows=resumed["history"] if resumed else ())
         self.field_names = run.scene["output"]["fields"]
@@ -472,6 +581,15 @@ class OutputSink:
             self.writer = FieldWriter(comm, os.path.join(outdir, "fields.h5"), grid.nx,
                                       grid.ny, grid.dx, (0.0, 0.0), grid.ownership,
                                       keep_outputs=resumed["outputs"] if resumed else None)
+
+    def local_external_work(self, snapshot):
+        """This rank's work of the loads up to t_n, J/m: sum V b . u^n (every load acts from
+        t = 0 and u^0 = 0; with b constant in time the scheme's energy obeys
+        E^n - E^0 = this exactly for a linear body)."""
+        run = self.run
+        b = run.loads.body_force(snapshot.t)
+        u = snapshot.field("displacement")
+        return float(np.vdot(b, u)) * run.grid.dx * run.grid.dx
 
     @property
     def outputs(self):
@@ -484,10 +602,14 @@ class OutputSink:
             with run.stages("History"):
                 values = list(run.probes.sample(snapshot))
                 if self.energy:
-                    local = np.array(snapshot.local_energies())
-                    values += list(run.comm.allreduce(local))
+                    local = list(snapshot.local_energies())
+                    if self.external_work:
+                        local.append(self.local_external_work(snapshot))
+                    values += list(run.comm.allreduce(np.array(local)))
                 if run.crack is not None:
                     values += run.crack.measure(snapshot.t)
+                if self.flow_solver is not None:
+                    values.append(self.flow_solver.iterations)
                 self.history.record(snapshot.t, values)
         if "fields" in kinds and self.writer is not None:
             with run.stages("Output"):

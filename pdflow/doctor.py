@@ -56,6 +56,13 @@ def versions_and_problems():
         lines.append("PD kernel   numpy reference (about 10x slower)")
         problems.append(f"the compiled PD kernel is not available: {kernels.unavailable_reason()}"
                         " (pip install -e . builds it; a C compiler is needed)")
+    from pdflow.flow import stencil
+    if stencil.LIBRARY is not None:
+        lines.append("Q1 coupling compiled (pdflow.flow.stencil)")
+    else:
+        lines.append("Q1 coupling numpy (a few times slower)")
+        problems.append("the compiled Q1 coupling is missing or stale (built from another "
+                        "q1_kernel.c): pip install -e . builds it")
     return lines, problems
 
 

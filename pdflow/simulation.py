@@ -38,6 +38,9 @@ from pdflow.scene.definition import DT_AUTO_FRACTION
 from pdflow.stability import stable_step, surface_factor, undrained_stable_step
 from pdflow.stepper import GrowthDetector, HealthCheck, Interrupted, Stepper
 
+#: below this fraction of a full family (by weighted volume) a point gets a warning
+SPARSE_FAMILY_FRACTION = 0.2
+
 
 # |p| beyond this many times the scene's largest modulus or prescribed pressure is a blow-up
 # (DynamicRun.health, pressure_scale)
@@ -222,11 +225,45 @@ class DynamicRun:
         if self.comm.rank == 0:
             print(text, flush=True)
 
+    def family_coverage(self):
+        """How much of a full family the worst-off points have: {threshold, count, min_fraction,
+        at}. The fraction is m_i / m of a full family (Eq. 2.11 with the body's volumes): a
+        point at a corner of two free sides keeps about 0.3 of its family at m_r = 2, and the
+        corner of a strip two rows thin 0.275; below a fifth the point sits at the end of a
+        sliver of material, where the dilatation rests on a bond or two (and a point with
+        none would divide by m = 0)."""
+        solid, grid = self.solid, self.grid
+        family = solid.family
+        full = float(np.sum(family.factors * family.lengths ** 2)) * grid.dx * grid.dx
+        fraction = solid.m_owned / full
+        sparse = fraction < SPARSE_FAMILY_FRACTION
+        count = self.comm.allreduce(int(sparse.sum()))
+        local = (float(fraction.min()), self.comm.rank) if fraction.size else (np.inf, -1)
+        worst, owner = self.comm.allreduce(local, op=MPI.MIN)
+        at = None
+        if self.comm.rank == owner:
+            j, i = np.unravel_index(np.argmin(fraction), fraction.shape)
+            x, y = grid.owned_coordinates()
+            at = [float(x[j, i]), float(y[j, i])]
+        at = self.comm.bcast(at, root=owner)
+        return {"threshold": SPARSE_FAMILY_FRACTION, "count": count, "min_fraction": worst,
+                "at": at}
+
+    def warn_sparse_families(self):
+        coverage = self.coverage = self.family_coverage()
+        if coverage["count"]:
+            self.say(f"warning: {coverage['count']} point(s) have less than "
+                     f"{coverage['threshold']:.0%} of a full family (fewest "
+                     f"{coverage['min_fraction']:.1%} at x = {coverage['at'][0]:.6g} m, "
+                     f"y = {coverage['at'][1]:.6g} m): their dilatation rests on few bonds; "
+                     f"a body thinner than the horizon wants a finer grid (grid.dx)")
+
     def run(self, outdir, restart=False):
         """Step the scene and write its outputs to ``outdir``; ``restart``: continue from
         ``outdir``'s checkpoint, appending to its outputs."""
         scene, comm = self.scene, self.comm
         resumed = self.restore(outdir) if restart else None
+        self.warn_sparse_families()
         self.say(self.bound.describe(self.dt)
                  + (f" (time.dt = auto: {DT_AUTO_FRACTION} of dt_crit)"
                     if scene["time"]["dt"] == "auto" else ""))
@@ -295,6 +332,7 @@ class DynamicRun:
             "time_reached": self.model.t,
             "restarted_from": self.restarted_from,
             "dt": self.dt,
+            "family_coverage": self.coverage,
             "stable_step": {"dt_critical": self.bound.dt_critical,
                             "paper_delta_over_c": self.bound.paper_bound,
                             "stiffness": self.bound.stiffness,

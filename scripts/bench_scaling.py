@@ -70,12 +70,17 @@ def probe_history(case):
     """The probe columns of a run's history (the correctness check compares them)."""
     with open(os.path.join(case, "history.csv")) as f:
         rows = list(csv.DictReader(f))
-    return {key: [float(r[key]) for r in rows] for key in rows[0] if key != "time"}
+    # not the KSP iteration counts, which depend on the blocks of block Jacobi (one a rank)
+    return {key: [float(r[key]) for r in rows] for key in rows[0]
+            if key not in ("time", "flow_iterations")}
 
 
 def largest_difference(a, b):
-    scale = max(abs(v) for values in a.values() for v in values) or 1.0
-    return max(abs(x - y) for key in a for x, y in zip(a[key], b[key])) / scale
+    """The largest difference of any probe, relative to that probe's largest value."""
+    def relative(key):
+        scale = max(abs(v) for v in a[key]) or 1.0
+        return max(abs(x - y) for x, y in zip(a[key], b[key])) / scale
+    return max(relative(key) for key in a)
 
 
 def main():

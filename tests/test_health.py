@@ -230,3 +230,43 @@ def test_energy_of_a_coupled_loaded_run_is_not_a_drift(stable_run):
     assert energy["measure"] is None and energy["max_relative_drift"] is None
     assert "pore pressure" in energy["reason"]
     assert energy["external_work_final"] > 0.0
+
+
+SLIVER = """name: sliver
+description: a free strip one point row thick, m_r = 1.5
+domain: {width: 0.02, height: 0.001}
+grid: {dx: 0.001, m_r: 1.5}
+material: {E: 10.0e9, nu: 0.25, rho: 1000.0}
+boundaries: {left: free, right: free, bottom: free, top: free}
+initial:
+  velocity: {amplitude: [0.1, 0.0], center: [0.01, 0.0005], width: 0.005}
+time: {dt: auto, t_end: 1.0e-6}
+probes:
+  - {name: ux, field: u_x, at: [0.01, 0.0005]}
+"""
+
+
+@pytest.mark.parametrize("ranks", [None, 2])
+def test_points_with_few_bonds_get_a_warning(pdflow, tmp_path, ranks):
+    # One row of points at m_r = 1.5: a point keeps its two horizontal bonds of a family of
+    # eight, a quarter of its weighted volume (moment-fitted quadrature), the two end points
+    # one bond, an eighth: they are below the warning's fifth, the others not.
+    scene = tmp_path / "sliver.yaml"
+    scene.write_text(SLIVER)
+    result = pdflow(["run", scene, "-o", tmp_path / "out"], ranks=ranks)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count("warning: 2 point(s) have less than 20% of a full family") == 1
+    coverage = json.loads((tmp_path / "out" / "summary.json").read_text())["family_coverage"]
+    print(coverage)
+    assert coverage["count"] == 2
+    assert coverage["min_fraction"] == pytest.approx(0.125, rel=1e-12)
+    assert coverage["at"][0] in (0.0005, 0.0195)
+
+
+def test_a_corner_of_free_sides_gets_no_warning(pdflow, tmp_path):
+    result = pdflow(["run", "elastic-wave", "-o", tmp_path / "out", "--set", "time.t_end=1e-6",
+                     "--set", "output.times=[]"])
+    assert result.returncode == 0, result.stderr
+    assert "warning" not in result.stdout
+    coverage = json.loads((tmp_path / "out" / "summary.json").read_text())["family_coverage"]
+    assert coverage["count"] == 0 and 0.2 < coverage["min_fraction"] < 1.0

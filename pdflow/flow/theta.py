@@ -180,7 +180,10 @@ class ThetaStep:
             sub = options.getString("pc_type", "ilu")
             if sub in ("icc", "ilu"):
                 sub += f"({options.getInt('pc_factor_levels', 0)})"
+        coupling = self.matrices.coupling
         return {"ksp_type": self.ksp.getType(), "pc_type": pc.getType(), "sub_pc": sub,
+                "coupling": "assembled" if coupling is None else
+                            ("compiled" if coupling.library is not None else "numpy"),
                 "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
                 "iterations_total": self.total_iterations,
                 "iterations_mean": self.total_iterations / max(self.solves, 1),

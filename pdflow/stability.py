@@ -142,18 +142,13 @@ def undrained_stable_step(family, material, alpha, storage, coupling, samples=48
                       stiffness=f"undrained ({coupling} coupling)", softest=softest)
 
 
-def assembled_body_stiffness(family, material, kinds, cells=16):
-    """K of a small body of cells x cells points with the scene's family, material and side
-    kinds, column by column from the force of unit displacements (central differences of
-    the geometrically exact force at an amplitude 1e-9 dx, linear to round-off)."""
-    from mpi4py import MPI
-    from pdflow.grid import Grid
-    from pdflow.peridynamics.solid import Solid
-    grid = Grid(MPI.COMM_SELF, cells, cells, family.dx, family.ghost_width)
-    solid = Solid(grid, family, material, kinds)
+def finite_difference_stiffness(grid, solid):
+    """K = -df/du of a one-rank solid (with its bond state), column by column from the force
+    of unit displacements: central differences of the geometrically exact force at an
+    amplitude 1e-9 dx, linear to round-off."""
     u = grid.da_vector.createGlobalVec()
-    h = 1e-9 * family.dx
-    n = 2 * cells * cells
+    h = 1e-9 * grid.dx
+    n = u.getSize()
     K = np.empty((n, n))
     for k in range(n):
         u.set(0.0)
@@ -164,20 +159,49 @@ def assembled_body_stiffness(family, material, kinds, cells=16):
         minus = solid.force(u).ravel().copy()
         K[:, k] = -(plus - minus) / (2.0 * h)
     u.destroy()
+    return K
+
+
+def assembled_body_stiffness(family, material, kinds, cells=16):
+    """K of a small body of cells x cells points with the scene's family, material and side
+    kinds (finite_difference_stiffness)."""
+    from mpi4py import MPI
+    from pdflow.grid import Grid
+    from pdflow.peridynamics.solid import Solid
+    grid = Grid(MPI.COMM_SELF, cells, cells, family.dx, family.ghost_width)
+    solid = Solid(grid, family, material, kinds)
+    K = finite_difference_stiffness(grid, solid)
     solid.destroy()
     grid.destroy()
     return K
 
 
-def surface_factor(family, material, kinds, cells=16):
-    """How much the sides of the body lower the stable step below the interior lattice's:
-    min(1, (2/omega_max of a small assembled body) / (2/omega_max of the lattice)).
+def body_bound_ratio(family, material, kinds, cells):
+    """(2/omega_max of a cells x cells assembled body) / (2/omega_max of the lattice). K is
+    symmetric (clamped sides are fixed layers), so its eigenvalues are real."""
+    K = assembled_body_stiffness(family, material, kinds, cells)
+    lam = np.linalg.eigvalsh(0.5 * (K + K.T) / material.rho).max()
+    return (2.0 / np.sqrt(lam)) / (2.0 / lattice_omega_max(family, material))
+
+
+def surface_factor(family, material, kinds, cells=(12, 16)):
+    """How much the sides of the body lower the stable step below the interior lattice's,
+    at most 1.
 
     Free surfaces carry modes stiffer than any interior one (points with fewer bonds, each
     stiffer through 1/m): at m_r = 2 the bound of a free body is 0.95 of the lattice's, at
-    m_r = 2.5 0.90. Surface modes live within a horizon of the side, so a 16 x 16 body with
-    the same sides shows them. Symmetry sides are exact mirrors and change nothing."""
-    K = assembled_body_stiffness(family, material, kinds, cells)
-    lam = np.linalg.eigvals(K / material.rho).real.max()
-    body = 2.0 / np.sqrt(lam)
-    return min(1.0, body / (2.0 / lattice_omega_max(family, material)))
+    m_r = 2.5 0.90. Surface modes live within a horizon of the side, so a small body with
+    the same sides shows them; but where a free side runs between clamped or symmetry
+    sides the stiffest mode runs along it, and the finite body's ratio falls towards its
+    limit like 1/L^2 (forerunning sides: 0.98999 at 16 x 16, 0.98826 at 24 x 24). So the
+    ratio is taken at two sizes and, when it falls with size, extrapolated in 1/L^2 to the
+    infinite body (0.98688 there: below both). Symmetry sides are exact mirrors and change
+    nothing."""
+    small, large = cells
+    r_small = body_bound_ratio(family, material, kinds, small)
+    r_large = body_bound_ratio(family, material, kinds, large)
+    ratio = r_large
+    if r_small > r_large:
+        slope = (r_small - r_large) / (1.0 / small ** 2 - 1.0 / large ** 2)
+        ratio = r_large - slope / large ** 2
+    return min(1.0, ratio)

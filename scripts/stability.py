@@ -730,23 +730,11 @@ def assembled_stable_step(scene_path, overrides):
     from mpi4py import MPI
     from pdflow.scene import load_scene
     from pdflow.simulation import build_solid
-    from pdflow.stability import stable_step, surface_factor
+    from pdflow.stability import finite_difference_stiffness, stable_step, surface_factor
     scene = load_scene(str(scene_path), list(overrides))
     grid, family, solid = build_solid(scene, MPI.COMM_SELF)
-    u = grid.da_vector.createGlobalVec()
-    n, h = u.getSize(), 1e-9 * grid.dx
-    K = np.empty((n, n))
-    for k in range(n):
-        a = u.getArray()
-        a[:] = 0.0
-        a[k] = h
-        plus = solid.force(u).ravel().copy()
-        a = u.getArray()
-        a[k] = -h
-        minus = solid.force(u).ravel().copy()
-        K[:, k] = -(plus - minus) / (2.0 * h)
+    K = finite_difference_stiffness(grid, solid)
     lam = np.linalg.eigvals(K / solid.material.rho)
-    u.destroy()
     solid.destroy()
     surface = surface_factor(family, solid.material, scene["boundaries"])
     return (2.0 / math.sqrt(lam.real.max()),
@@ -764,8 +752,8 @@ def case_assembled_bound(base):
                              ("symmetry m_r=2", sym), ("clamped top/bottom m_r=2", clamped)):
         true, lattice = assembled_stable_step(scene, small + overrides)
         ratios[label] = true / lattice
-    checks = [at_least(f"true bound / dt_crit, {label}", r, 0.999) for label, r in ratios.items()]
-    key = ", ".join(f"{label}: {r:.4f}" for label, r in ratios.items())
+    checks = [at_least(f"true bound / dt_crit, {label}", r, 1.0) for label, r in ratios.items()]
+    key = ", ".join(f"{label}: {r:.5f}" for label, r in ratios.items())
     return Outcome("computed", "2/omega_max of the assembled 20 x 18 body / dt_crit: " + key,
                    checks, ["in-process: K from pdflow.peridynamics.solid.Solid.force"])
 

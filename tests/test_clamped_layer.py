@@ -19,6 +19,7 @@ from pdflow.io.fields import read_field
 from pdflow.peridynamics import fracture, kernels, osb
 from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.solid import Solid
+from pdflow.stability import finite_difference_stiffness
 
 MATERIAL = osb.PlaneStrainMaterial(E=10e9, nu=0.25, rho=1000.0)
 DX = 0.01
@@ -57,20 +58,7 @@ def small_solid(kinds, m_r, crack=None, random_breaks=False, nx=14, ny=12, seed=
 
 def assembled_stiffness(grid, solid):
     """K = -df/du column by column, central differences of +-1e-9 dx (linear to round-off)."""
-    u = grid.da_vector.createGlobalVec()
-    n, h = u.getSize(), 1e-9 * grid.dx
-    K = np.empty((n, n))
-    for k in range(n):
-        a = u.getArray()
-        a[:] = 0.0
-        a[k] = h
-        plus = solid.force(u).ravel().copy()
-        a = u.getArray()
-        a[k] = -h
-        minus = solid.force(u).ravel().copy()
-        K[:, k] = -(plus - minus) / (2.0 * h)
-    u.destroy()
-    return K
+    return finite_difference_stiffness(grid, solid)
 
 
 @pytest.mark.parametrize("kinds, m_r, crack, random_breaks", [

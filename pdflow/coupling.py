@@ -48,7 +48,8 @@ class StaggeredPoroelastic(CentralDifference):
     def state(self):
         state = super().state()
         state["nodes"].update(u_previous=self.grid.vector_array(self.u_previous),
-                              pressure=self.flow.pressure())
+                              pressure=self.flow.pressure(),
+                              pressure_previous=self.flow.previous_pressure())
         if self.damage_to_flow is not None:
             for group, arrays in self.damage_to_flow.state().items():
                 state[group].update(arrays)

@@ -48,6 +48,7 @@ class FlowProblem:
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))
         self.p.assemble()
+        self.solver.remember(self.p)
         self.sources = [(source["start"], self.point_source(source))
                         for source in flow_scene["sources"]]
         self.q = self.da.createGlobalVec()
@@ -83,6 +84,10 @@ class FlowProblem:
     def pressure(self):
         """Owned pressure as a [j, i] view."""
         return self.grid.scalar_array(self.p)
+
+    def previous_pressure(self):
+        """Owned p^{n-1} as a [j, i] view (the solver's extrapolation reads it)."""
+        return self.grid.scalar_array(self.solver.p_previous)
 
     def fe_force_density(self):
         """Q p / V: the pressure's force density through the FE coupling matrix, [j, i, c].

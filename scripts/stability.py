@@ -328,6 +328,20 @@ def mean_over(times, values, t0, t1):
 # The cases
 # --------------------------------------------------------------------------------------
 
+def undrained_plateau(run, after_arrival, t_end=0.004):
+    """(errors of the summary, mean bottom pressure, exact undrained plateau, t0, t1) of a
+    column run: the mean of p_bottom from the undrained wave's arrival plus
+    ``after_arrival`` to 0.1 ms before its return from the top (or t_end)."""
+    s = run.summary()
+    column = column_of(s)
+    h = run.history()
+    c_u = column.wave_speed_undrained()
+    t0 = COLUMN_HEIGHT / c_u + after_arrival
+    t1 = min(3.0 * COLUMN_HEIGHT / c_u, t_end) - 0.1e-3
+    plateau = mean_over(h["time"], h["p_bottom"], t0, t1)
+    return s["results"]["error"], plateau, column.pressure_plateau(0.0), t0, t1
+
+
 def case_permeability_tiny(base):
     run = pdflow(base / "run", "consolidation", narrow_column(0.004) +
                  ["flow.permeability=1e-20"])
@@ -335,15 +349,7 @@ def case_permeability_tiny(base):
     key = exit_text(run)
     if run.returncode == 0:
         finite_outputs(run, checks)
-        s = run.summary()
-        error = s["results"]["error"]
-        column = column_of(s)
-        h = run.history()
-        c_u = column.wave_speed_undrained()
-        arrival, back = COLUMN_HEIGHT / c_u, 3.0 * COLUMN_HEIGHT / c_u
-        t0, t1 = arrival + 0.25e-3, min(back, 0.004) - 0.1e-3
-        plateau = mean_over(h["time"], h["p_bottom"], t0, t1)
-        undrained = column.pressure_plateau(0.0)
+        error, plateau, undrained, t0, t1 = undrained_plateau(run, 0.25e-3)
         checks += [at_most("u_top rel L2 vs exact (k = 1e-20)", error["u_top"]["rel_l2"], 5e-3),
                    at_most("p_bottom rel L2 vs exact (k = 1e-20)", error["p_bottom"]["rel_l2"],
                            0.1),
@@ -521,15 +527,8 @@ def case_biot_one(base):
     key = exit_text(run)
     if run.returncode == 0:
         finite_outputs(run, checks)
+        error, plateau, undrained, _, _ = undrained_plateau(run, 0.4e-3)
         s = run.summary()
-        error = s["results"]["error"]
-        column = column_of(s)
-        h = run.history()
-        c_u = column.wave_speed_undrained()
-        t0 = COLUMN_HEIGHT / c_u + 0.4e-3
-        t1 = min(3.0 * COLUMN_HEIGHT / c_u, 0.004) - 0.1e-3
-        plateau = mean_over(h["time"], h["p_bottom"], t0, t1)
-        undrained = column.pressure_plateau(0.0)
         checks += [at_most("u_top rel L2 vs exact", error["u_top"]["rel_l2"], 5e-3),
                    at_most("p_bottom rel L2 vs exact", error["p_bottom"]["rel_l2"], 3e-3),
                    within("p_bottom plateau / undrained", plateau / undrained, 0.99, 1.01)]

@@ -28,28 +28,25 @@ from setuptools.command.build_ext import build_ext
 # loop, round alike (their break decisions must agree).
 KERNEL_CFLAGS = (["-O3", "-fno-math-errno", "-ffp-contract=off"]
                  + shlex.split(os.environ.get("PDFLOW_KERNEL_CFLAGS", "")))
-KERNEL_SOURCE = "pdflow/peridynamics/kernels/osb_kernel.c"
-with open(KERNEL_SOURCE, "rb") as source:
-    KERNEL_SHA256 = hashlib.sha256(source.read()).hexdigest()
-OSB_KERNEL = Extension(
-    "pdflow.peridynamics.kernels._osb_kernel",
-    sources=[KERNEL_SOURCE],
-    extra_compile_args=KERNEL_CFLAGS,
-    # read back at run time: the source hash to refuse a stale library, the flags to report
-    define_macros=[("PD_SOURCE_SHA256", json.dumps(KERNEL_SHA256)),
-                   ("PD_BUILD_FLAGS", json.dumps(" ".join(KERNEL_CFLAGS)))],
-    optional=True)
-# The matrix-free Q1 coupling of flow and solid (pdflow/flow/q1_kernel.c), built and loaded
-# the same way; without it pdflow.flow.stencil runs its numpy version.
-Q1_SOURCE = "pdflow/flow/q1_kernel.c"
-with open(Q1_SOURCE, "rb") as source:
-    Q1_SHA256 = hashlib.sha256(source.read()).hexdigest()
-Q1_KERNEL = Extension(
-    "pdflow.flow._q1_kernel",
-    sources=[Q1_SOURCE],
-    extra_compile_args=KERNEL_CFLAGS,
-    define_macros=[("Q1_SOURCE_SHA256", json.dumps(Q1_SHA256))],
-    optional=True)
+
+
+def kernel(name, source, prefix):
+    """An optional ctypes kernel: plain C compiled with KERNEL_CFLAGS, its source hash and
+    the flags compiled in as <PREFIX>_SOURCE_SHA256 and <PREFIX>_BUILD_FLAGS, read back at
+    run time to refuse a stale library and to report the flags."""
+    with open(source, "rb") as text:
+        digest = hashlib.sha256(text.read()).hexdigest()
+    macros = [(f"{prefix}_SOURCE_SHA256", json.dumps(digest)),
+              (f"{prefix}_BUILD_FLAGS", json.dumps(" ".join(KERNEL_CFLAGS)))]
+    return Extension(name, sources=[source], extra_compile_args=KERNEL_CFLAGS,
+                     define_macros=macros, optional=True)
+
+
+OSB_KERNEL = kernel("pdflow.peridynamics.kernels._osb_kernel",
+                    "pdflow/peridynamics/kernels/osb_kernel.c", "PD")
+# The matrix-free Q1 coupling of flow and solid (pdflow/flow/q1_kernel.c); without it
+# pdflow.flow.stencil runs its numpy version.
+Q1_KERNEL = kernel("pdflow.flow._q1_kernel", "pdflow/flow/q1_kernel.c", "Q1")
 
 
 class build_ext_always(build_ext):

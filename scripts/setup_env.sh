@@ -9,7 +9,7 @@ VENV=${VENV:-.venv}
 SYSTEM_PYTHON=${SYSTEM_PYTHON:-/usr/bin/python3}
 APT_PACKAGES="python3-petsc4py python3-mpi4py python3-h5py-mpi python3-numpy python3-scipy
   python3-matplotlib python3-pytest python3-yaml python3-meshio python3-venv petsc-dev
-  openmpi-bin"
+  openmpi-bin gcc libc6-dev"
 
 stack_ok() {
   "$SYSTEM_PYTHON" - <<'PY' 2>/dev/null
@@ -19,7 +19,7 @@ import h5py._debian_h5py_mpi
 PY
 }
 
-if ! stack_ok || ! command -v mpirun >/dev/null; then
+if ! stack_ok || ! command -v mpirun >/dev/null || ! command -v cc >/dev/null; then
   if ! command -v apt-get >/dev/null; then
     echo "setup: $SYSTEM_PYTHON lacks the PETSc/MPI/HDF5 stack and this is not a Debian" \
          "machine; see README, 'Installing on a cluster'" >&2

@@ -1,6 +1,8 @@
 """Shared test helpers. MPI tests run ``python -m pdflow`` under mpirun in a subprocess, so
 an abort cannot hang pytest, and compare with the serial run (after pySDC's practice)."""
 
+import csv
+import json
 import os
 import subprocess
 import sys
@@ -36,3 +38,15 @@ def run_pdflow(args, ranks=None, timeout=600, cwd=None):
 @pytest.fixture
 def pdflow():
     return run_pdflow
+
+
+def read_history(outdir):
+    """A run's history.csv as {column: array}."""
+    import numpy as np
+    with open(Path(outdir) / "history.csv") as f:
+        rows = list(csv.DictReader(f))
+    return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
+
+
+def read_summary(outdir):
+    return json.loads((Path(outdir) / "summary.json").read_text())

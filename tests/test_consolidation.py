@@ -1,22 +1,10 @@
 """The coupled scheme against the exact dynamic consolidation column (paper section 4)."""
 
-import csv
-import json
-
 import numpy as np
 import pytest
 
+from conftest import read_history as history, read_summary as summary
 from pdflow.flow.assembly import FlowMatrices
-
-
-def history(outdir):
-    with open(outdir / "history.csv") as f:
-        rows = list(csv.DictReader(f))
-    return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
-
-
-def summary(outdir):
-    return json.loads((outdir / "summary.json").read_text())
 
 
 @pytest.mark.parametrize("scene, u_bound, p_bound", [("consolidation", 5e-3, 3e-3),

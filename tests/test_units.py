@@ -18,8 +18,6 @@ block-Jacobi preconditioner changes with the decomposition, within the KSP toler
 wrong factor on any field the column uses changes the answer at O(1).
 """
 
-import csv
-import json
 import math
 import subprocess
 import sys
@@ -30,6 +28,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, mpi_env, run_pdflow
+from conftest import read_history as history, read_summary as summary
 from pdflow.errors import SceneError
 from pdflow.io.fields import read_field
 from pdflow.scene import builtin_names, dump_scene, load_scene, units
@@ -40,16 +39,6 @@ SCRIPT = Path(__file__).with_name("mpi_units_run.py")
 TOLERANCE = 1e-10
 T_END = {"SI": "0.004", SCALED: "4"}            # 4 ms: 800 steps, the wave there and back
 FIELDS = ("displacement", "velocity", "pressure")
-
-
-def history(outdir):
-    with open(outdir / "history.csv") as f:
-        rows = list(csv.DictReader(f))
-    return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
-
-
-def summary(outdir):
-    return json.loads((outdir / "summary.json").read_text())
 
 
 def without_names(scene):

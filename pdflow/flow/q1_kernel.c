@@ -40,6 +40,17 @@ static int inside(const q1_box *b, idx i, idx j)
     return i >= 0 && i < b->nx && j >= 0 && j < b->ny;
 }
 
+/* offsets of node (i, j) in the ghosted p array, and of its u_x in the ghosted u array */
+static idx p_at(const q1_box *b, idx i, idx j)
+{
+    return (j - b->p_gy) * b->p_stride + (i - b->p_gx);
+}
+
+static idx u_at(const q1_box *b, idx i, idx j)
+{
+    return 2 * ((j - b->u_gy) * b->u_stride + (i - b->u_gx));
+}
+
 /* p_out[a] += (Qt du)_a over the box's elements; alpha has nej x nei entries. */
 void q1_divergence(const q1_box *b, const double *qt, const double *alpha,
                    const double *u, double *p_out)
@@ -50,8 +61,7 @@ void q1_divergence(const q1_box *b, const double *qt, const double *alpha,
             const double a = alpha[ej * b->nei + ei];
             double ue[8];
             for (int k = 0; k < 4; ++k) {
-                const double *uk = u + 2 * ((j + CJ[k] - b->u_gy) * b->u_stride
-                                            + (i + CI[k] - b->u_gx));
+                const double *uk = u + u_at(b, i + CI[k], j + CJ[k]);
                 ue[2 * k] = uk[0];
                 ue[2 * k + 1] = uk[1];
             }
@@ -62,7 +72,7 @@ void q1_divergence(const q1_box *b, const double *qt, const double *alpha,
                 double s = 0.0;
                 for (int m = 0; m < 8; ++m)
                     s += qt[8 * k + m] * ue[m];
-                p_out[(cj - b->p_gy) * b->p_stride + (ci - b->p_gx)] += a * s;
+                p_out[p_at(b, ci, cj)] += a * s;
             }
         }
     }
@@ -79,16 +89,14 @@ void q1_pressure_force(const q1_box *b, const double *qt, const double *alpha,
             double pe[4];
             for (int k = 0; k < 4; ++k) {
                 const idx ci = i + CI[k], cj = j + CJ[k];
-                pe[k] = inside(b, ci, cj) ? p[(cj - b->p_gy) * b->p_stride + (ci - b->p_gx)]
-                                          : 0.0;
+                pe[k] = inside(b, ci, cj) ? p[p_at(b, ci, cj)] : 0.0;
             }
             for (int m = 0; m < 8; ++m) {
                 double s = 0.0;
                 for (int k = 0; k < 4; ++k)
                     s += qt[8 * k + m] * pe[k];
                 const int corner = m / 2;
-                f_out[2 * ((j + CJ[corner] - b->u_gy) * b->u_stride
-                           + (i + CI[corner] - b->u_gx)) + m % 2] += a * s;
+                f_out[u_at(b, i + CI[corner], j + CJ[corner]) + m % 2] += a * s;
             }
         }
     }

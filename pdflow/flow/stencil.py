@@ -100,6 +100,12 @@ class Q1Coupling:
         (ugx, ugy), (umx, _) = self._ghost_corners(da_u)
         nx, ny = da_p.getSizes()
         self.box = Box(i0, j0, i1 - i0, j1 - j0, nx, ny, pgx, pgy, pmx, ugx, ugy, umx)
+        self.p_shape = tuple(reversed(self._ghost_corners(da_p)[1]))
+        self.u_shape = tuple(reversed(self._ghost_corners(da_u)[1])) + (2,)
+        # (ring, image, signs) of each mirror side this rank touches, x sides first, so that
+        # a corner beyond both takes both signs (as FlowMatrices folds it)
+        self.rings = [self._ring_slices(side) + (np.asarray(self.mirror[side]),)
+                      for side in self._touched_mirror_sides()]
         self._alpha_cache = {}
 
     # ---- coefficients over the element box --------------------------------------------
@@ -143,64 +149,55 @@ class Q1Coupling:
                 if side in self.mirror and touches[side]]
 
     def _fill_mirror_rings(self, u):
-        """du beyond each mirror side = the side's signs times its image (x sides first, so
-        that a corner beyond both takes both signs, as FlowMatrices folds it)."""
-        for side in self._touched_mirror_sides():
-            ring, image = self._ring_slices(side)
-            u[ring] = u[image] * np.asarray(self.mirror[side])
+        """du beyond each mirror side = the side's signs times its image."""
+        for ring, image, signs in self.rings:
+            u[ring] = u[image] * signs
 
     def _fold_mirror_rings(self, f):
         """The adjoint of the fill: force beyond each mirror side added, with the signs, onto
-        the image, and cleared (x sides first, as the fill)."""
-        for side in self._touched_mirror_sides():
-            ring, image = self._ring_slices(side)
-            f[image] += f[ring] * np.asarray(self.mirror[side])
+        the image, and cleared."""
+        for ring, image, signs in self.rings:
+            f[image] += f[ring] * signs
             f[ring] = 0.0
 
     # ---- the two products ----------------------------------------------------------------
 
-    def divergence(self, du, alpha, out, key=("biot", None)):
-        """out = Qt du for the global u-vector du; alpha over the owned elements. Collective."""
-        alpha_box = self._alpha(alpha, key) if key[1] is not None else self.extended(alpha)
+    def divergence(self, du, alpha, out, key):
+        """out = Qt du for the global u-vector du; alpha over the owned elements, ``key`` (a
+        name and a revision) names it for the cache. Collective."""
+        alpha_box = self._alpha(alpha, key)
         self.da_u.globalToLocal(du, self.u_local)
-        u = self.u_local.getArray().reshape(self._u_shape())
-        self._fill_mirror_rings(u)
         self.p_local.set(0.0)
-        p = self.p_local.getArray().reshape(self._p_shape())
-        if self.library is not None:
-            self.library.q1_divergence(ctypes.byref(self.box), self.qt.ctypes.data,
-                                       alpha_box.ctypes.data, u.ctypes.data, p.ctypes.data)
-        else:
-            self._divergence_numpy(alpha_box, u, p)
+        with self.u_local as u_flat, self.p_local as p_flat:
+            u, p = u_flat.reshape(self.u_shape), p_flat.reshape(self.p_shape)
+            self._fill_mirror_rings(u)
+            if self.library is not None:
+                self.library.q1_divergence(ctypes.byref(self.box), self.qt.ctypes.data,
+                                           alpha_box.ctypes.data, u.ctypes.data,
+                                           p.ctypes.data)
+            else:
+                self._divergence_numpy(alpha_box, u, p)
         out.set(0.0)
         self.da_p.localToGlobal(self.p_local, out, addv=PETSc.InsertMode.ADD_VALUES)
         return out
 
-    def pressure_force(self, p_global, alpha, out, key=("biot", None)):
+    def pressure_force(self, p_global, alpha, out, key):
         """out = Q p (a global u-vector) for the global p-vector p_global. Collective."""
-        alpha_box = self._alpha(alpha, key) if key[1] is not None else self.extended(alpha)
+        alpha_box = self._alpha(alpha, key)
         self.da_p.globalToLocal(p_global, self.p_local)
-        p = self.p_local.getArray(readonly=True).reshape(self._p_shape())
         self.u_local.set(0.0)
-        f = self.u_local.getArray().reshape(self._u_shape())
-        if self.library is not None:
-            self.library.q1_pressure_force(ctypes.byref(self.box), self.qt.ctypes.data,
-                                           alpha_box.ctypes.data, p.ctypes.data,
-                                           f.ctypes.data)
-        else:
-            self._pressure_force_numpy(alpha_box, p, f)
-        self._fold_mirror_rings(f)
+        with self.p_local as p_flat, self.u_local as f_flat:
+            p, f = p_flat.reshape(self.p_shape), f_flat.reshape(self.u_shape)
+            if self.library is not None:
+                self.library.q1_pressure_force(ctypes.byref(self.box), self.qt.ctypes.data,
+                                               alpha_box.ctypes.data, p.ctypes.data,
+                                               f.ctypes.data)
+            else:
+                self._pressure_force_numpy(alpha_box, p, f)
+            self._fold_mirror_rings(f)
         out.set(0.0)
         self.da_u.localToGlobal(self.u_local, out, addv=PETSc.InsertMode.ADD_VALUES)
         return out
-
-    def _p_shape(self):
-        mx, my = self._ghost_corners(self.da_p)[1]
-        return (my, mx)
-
-    def _u_shape(self):
-        mx, my = self._ghost_corners(self.da_u)[1]
-        return (my, mx, 2)
 
     # ---- numpy versions of the C loops ---------------------------------------------------
 

@@ -75,6 +75,8 @@ class ThetaStep:
         self.p_previous = S.createVecLeft()
         self._du = matrices.da_u.createGlobalVec()
         self._rows = np.asarray(dirichlet_rows, dtype=PETSc.IntType)
+        # the same rows as positions in this rank's part of a Vec
+        self._local_rows = self._rows - self._rhs.getOwnershipRange()[0]
         self.set_dirichlet_values(dirichlet_values)
         self._built_revision = None
         self._build_system()
@@ -120,9 +122,10 @@ class ThetaStep:
         self._work.copy(self.p_previous)
 
     def _set_prescribed(self, vec, values):
-        """vec = values on the prescribed rows (owned: the assembly sends nothing)."""
-        vec.setValues(self._rows, np.broadcast_to(values, self._rows.shape))
-        vec.assemble()
+        """vec = values on the prescribed rows: owned rows, written in place, no collective
+        (``with`` marks the Vec changed, so no stale cached norm survives)."""
+        with vec as array:
+            array[self._local_rows] = values
 
     def set_timestep(self, dt):
         """Change dt; the system matrix is rebuilt at the next step."""

@@ -30,6 +30,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from pdflow.errors import InstabilityError
+from pdflow.flow.multigrid import configure_multigrid
 
 # Measured on the 400 x 160 forerunning grid (dt = 1e-7 s, theta = 0.5, one rank): CG with
 # block Jacobi / ICC(0) took 20 iterations and 22 ms a step, 26 ms when the coefficients had
@@ -80,6 +81,7 @@ class ThetaStep:
         self.set_dirichlet_values(dirichlet_values)
         self._built_revision = None
         self._build_system()
+        self._multigrid = ([], [])                 # levels and interpolations of -pc_type mg
         self.ksp = self._create_ksp()
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
@@ -93,6 +95,9 @@ class ThetaStep:
         ksp.setTolerances(rtol=KSP_DEFAULTS["rtol"], max_it=KSP_DEFAULTS["max_it"])
         # the step passes 2 p^n - p^{n-1} as the first guess for p^{n+1}
         ksp.setInitialGuessNonzero(True)
+        if PETSc.Options("flow_").getString("pc_type", KSP_DEFAULTS["pc_type"]) == "mg":
+            # PCMG needs its interpolations before setFromOptions reads the level options
+            self._multigrid = configure_multigrid(ksp.getPC(), self.matrices.da_p)
         ksp.setFromOptions()
         if ksp.getPC().getType() == "bjacobi":
             # The blocks' KSPs exist only after setup and read flow_sub_ options then, so
@@ -200,6 +205,9 @@ class ThetaStep:
             sub = options.getString("pc_type", "ilu")
             if sub in ("icc", "ilu"):
                 sub += f"({options.getInt('pc_factor_levels', 0)})"
+        elif pc.getType() == "mg":
+            sub = f"{pc.getMGLevels()} levels, " + " > ".join(
+                "x".join(map(str, da.getSizes())) for da in self._multigrid[0][::-1])
         coupling = self.matrices.coupling
         return {"ksp_type": self.ksp.getType(), "pc_type": pc.getType(), "sub_pc": sub,
                 "coupling": "assembled" if coupling is None else
@@ -212,5 +220,7 @@ class ThetaStep:
     def destroy(self):
         self.ksp.destroy()
         self.A.destroy()
+        for obj in self._multigrid[0][:-1] + self._multigrid[1]:    # not the flow DMDA
+            obj.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous):
             v.destroy()

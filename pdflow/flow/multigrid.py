@@ -1,0 +1,158 @@
+"""Geometric multigrid for the flow system on the flow DMDA, for grids of any size.
+
+PETSc's DMDA coarsening needs (n - 1) divisible by 2 on every level; pdflow's grids (cell
+centres of a width / dx grid) rarely are. Here a coarse level keeps every other node of the
+finer one, and the last node too when n - 1 is odd (its last coarse cell is then one fine
+cell wide), so every fine node lies on a coarse node or half-way between two:
+interpolation is bilinear with weights 1 and 1/2, the tensor product of the 1D rule. Coarse
+operators are Galerkin products P^T A P (PCMG ``galerkin``), so the boundary conditions,
+the mirror elements and the fractured elements' coefficients reach every level without a
+rediscretisation.
+
+Each coarse level is a DMDA whose ownership follows the fine one (a rank owns the coarse
+nodes lying on its fine nodes), so interpolation couples a rank only to the first coarse
+node of its neighbour, which is in the coarse DMDA's ghost layer.
+
+Why multigrid here: the block-Jacobi/ICC preconditioner cuts the flow coupling at rank
+boundaries, and its CG iteration count grows with the number of ranks (6.5 -> 16 from 1 to 2
+ranks on the 1e6-point benchmark). With Jacobi-preconditioned Chebyshev smoothers every
+level's operation is independent of the partition, and so is the iteration count.
+"""
+
+import numpy as np
+from petsc4py import PETSc
+
+from .assembly import global_indices
+
+# An axis stops coarsening when it would have fewer nodes than MIN_NODES, or a rank would
+# own fewer than MIN_OWNED of them (a DMDA needs at least one a rank).
+MIN_NODES = 8
+MIN_OWNED = 2
+
+
+def coarse_points(n):
+    """Fine indices of the coarse nodes of a 1D grid of n nodes: 0, 2, 4, ... and n - 1."""
+    points = np.arange(0, n, 2)
+    if (n - 1) % 2:
+        points = np.append(points, n - 1)
+    return points
+
+
+def coarse_ranges(ranges, points):
+    """Per-rank coarse node counts along one axis, from the fine ownership counts."""
+    ends = np.cumsum(ranges)
+    starts = ends - np.asarray(ranges)
+    return [int(np.count_nonzero((points >= s) & (points < e))) for s, e in zip(starts, ends)]
+
+
+def interpolation_1d(positions, points):
+    """(left coarse index, right coarse index, right weight) of each fine node at
+    ``positions``, for coarse nodes at the fine indices ``points``: linear interpolation in
+    position, so that a last coarse cell one fine cell wide is weighted right on every
+    level below it."""
+    coarse_of = np.full(positions.size, -1)
+    coarse_of[points] = np.arange(points.size)
+    left = np.maximum.accumulate(coarse_of)      # the coarse node at or before each node
+    on = coarse_of >= 0
+    right = np.where(on, left, left + 1)
+    x_left, x_right = positions[points[left]], positions[points[np.minimum(right, points.size - 1)]]
+    weight = np.where(on, 0.0, (positions - x_left) / np.where(on, 1.0, x_right - x_left))
+    return left, right, weight
+
+
+def coarse_axes(da):
+    """Fine indices of the coarse nodes along x and y. An axis is coarsened if it keeps at
+    least MIN_NODES nodes and every rank at least MIN_OWNED of them; otherwise it keeps
+    all its nodes (semi-coarsening: a thin column coarsens along its length only). None if
+    neither axis can be coarsened."""
+    axes, coarsened = [], False
+    for n, ranges in zip(da.getSizes(), da.getOwnershipRanges()):
+        points = coarse_points(n)
+        if points.size >= MIN_NODES and min(coarse_ranges(ranges, points)) >= MIN_OWNED:
+            axes.append(points)
+            coarsened = True
+        else:
+            axes.append(np.arange(n))
+    return axes if coarsened else None
+
+
+def coarsen(da):
+    """(coarse DMDA of ``da`` with ownership following it, its coarse axes), or None."""
+    axes = coarse_axes(da)
+    if axes is None:
+        return None
+    ranges = [coarse_ranges(r, p) for r, p in zip(da.getOwnershipRanges(), axes)]
+    coarse = PETSc.DMDA().create(dim=2, sizes=(axes[0].size, axes[1].size), dof=1,
+                                 stencil_width=1, stencil_type="box",
+                                 ownership_ranges=ranges, comm=da.getComm())
+    return coarse, axes
+
+
+def interpolation(fine, coarse, axes, positions):
+    """The bilinear interpolation matrix from ``coarse`` (nodes at the fine indices
+    ``axes``) to ``fine`` (nodes at ``positions`` along x and y); rows: fine nodes, columns:
+    coarse nodes, PETSc orderings."""
+    (xs, xe), (ys, ye) = fine.getRanges()
+    nx, ny = fine.getSizes()
+    lx, rx, wx = (a[xs:xe] for a in interpolation_1d(positions[0], axes[0]))
+    ly, ry, wy = (a[ys:ye] for a in interpolation_1d(positions[1], axes[1]))
+    # [j, i] arrays of the owned fine nodes: four (column pair, weight) terms each
+    terms = []
+    for cx, fx in ((lx, 1.0 - wx), (rx, wx)):
+        for cy, fy in ((ly, 1.0 - wy), (ry, wy)):
+            ci, cj = np.meshgrid(cx, cy)
+            terms.append((global_indices(coarse, ci, cj), np.outer(fy, fx)))
+    columns = np.stack([t[0].ravel() for t in terms], axis=1)
+    weights = np.stack([t[1].ravel() for t in terms], axis=1)
+    # A fine node on a coarse node (weight 0 to the right or above) has fewer than four
+    # terms; without the zero weights the columns of a row are distinct. CSR wants them
+    # sorted.
+    order = np.argsort(np.where(weights != 0.0, columns, np.iinfo(columns.dtype).max), axis=1)
+    columns = np.take_along_axis(columns, order, axis=1)
+    weights = np.take_along_axis(weights, order, axis=1)
+    keep = weights != 0.0
+    indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).astype(PETSc.IntType)
+    (cxs, cxe), (cys, cye) = coarse.getRanges()
+    mat = PETSc.Mat().createAIJ(
+        size=(((xe - xs) * (ye - ys), nx * ny),
+              ((cxe - cxs) * (cye - cys), int(np.prod(coarse.getSizes())))),
+        csr=(indptr, columns[keep].astype(PETSc.IntType), weights[keep]),
+        comm=fine.getComm())
+    return mat
+
+
+def hierarchy(da, max_levels=None):
+    """(DMDAs from coarsest to finest, interpolations P_l from level l - 1 to l, node
+    positions along x and y of each level in fine-grid cells, coarsest first)."""
+    levels, operators = [da], []
+    positions = [[np.arange(n, dtype=float) for n in da.getSizes()]]
+    while max_levels is None or len(levels) < max_levels:
+        step = coarsen(levels[-1])
+        if step is None:
+            break
+        coarse, axes = step
+        operators.append(interpolation(levels[-1], coarse, axes, positions[-1]))
+        positions.append([x[points] for x, points in zip(positions[-1], axes)])
+        levels.append(coarse)
+    return levels[::-1], operators[::-1], positions[::-1]
+
+
+# Options a command line may override (prefix flow_): Galerkin coarse operators, Chebyshev
+# smoothing with point Jacobi (partition-independent), a direct coarse solve.
+MG_DEFAULTS = {"pc_mg_galerkin": "both", "mg_levels_ksp_type": "chebyshev",
+               "mg_levels_pc_type": "jacobi", "mg_levels_ksp_max_it": 2}
+
+
+def configure_multigrid(pc, da, prefix="flow_"):
+    """Make ``pc`` a geometric multigrid on ``da``'s hierarchy; returns the levels' DMDAs
+    and interpolations (the PC references them; the caller keeps them for destroy)."""
+    levels, operators, _ = hierarchy(da)
+    pc.setType("mg")
+    pc.setMGLevels(len(levels))
+    for level, P in enumerate(operators, start=1):
+        pc.setMGInterpolation(level, P)
+    options = PETSc.Options(prefix)
+    for key, value in MG_DEFAULTS.items():
+        if not options.hasName(key):
+            options[key] = value
+    return levels, operators

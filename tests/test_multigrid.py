@@ -1,0 +1,84 @@
+"""The flow multigrid (-flow_pc_type mg): hierarchy, interpolation and solver under MPI.
+
+The hierarchy is built by pdflow (pdflow/flow/multigrid.py), not by DMDA coarsening, so that
+grids of any size coarsen; its interpolation must be exact for bilinear fields on every
+level, on every layout, and the preconditioner's CG iteration count must not depend on the
+number of ranks (the reason to offer it: block Jacobi's count grows with the blocks).
+"""
+
+import json
+import pathlib
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import mpi_env
+
+SCRIPT = pathlib.Path(__file__).with_name("mpi_multigrid.py")
+FLOW_SCRIPT = pathlib.Path(__file__).with_name("mpi_flow_diffusion.py")
+# every other node kept, plus the last where n - 1 is odd; an axis stops below 8 nodes
+EXPECTED_LEVELS = {"37x23": [[10, 12], [19, 12], [37, 23]],
+                   "36x24": [[10, 13], [19, 13], [36, 24]],
+                   "column 3x70": [[3, 10], [3, 19], [3, 36], [3, 70]],
+                   "17x17": [[9, 9], [17, 17]]}
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_interpolation_is_exact_for_bilinear_fields_on_every_layout(tmp_path, n):
+    out = tmp_path / "mg.json"
+    command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(SCRIPT), str(out)]
+    done = subprocess.run(command, env=mpi_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = json.loads(out.read_text())
+    assert report["size"] == n
+    assert len(report["results"]) == len(EXPECTED_LEVELS) * (1 if n == 1 else 2)
+    for case, result in report["results"].items():
+        print(f"-n {n} {case}: levels {result['levels']}, max error {result['max_error']:.1e}")
+        assert result["levels"] == EXPECTED_LEVELS[case.split(" ranks")[0]]
+        assert result["max_error"] < 1e-14
+
+
+# Two preconditioners stop at different iterates: compared at a tolerance below the
+# difference asserted, each within ~1e-12 of the exact solution of its steps.
+TIGHT = ("-flow_ksp_rtol", "1e-13")
+
+
+def run_flow(tmp_path, n, *options):
+    out = tmp_path / f"flow-n{n}.npz"
+    command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(FLOW_SCRIPT),
+               str(out), *options]
+    done = subprocess.run(command, env=mpi_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    print(done.stdout.strip())
+    iterations = dict(re.findall(r"(coupled_[xy]) ranks \([0-9, ]+\): (\d+) iterations",
+                                 done.stdout))
+    strip = re.search(r"KSP (\w+)/(\w+) .*?, (\d+) iterations over", done.stdout)
+    return done.stdout, iterations, strip
+
+
+def test_multigrid_iterations_do_not_depend_on_the_ranks_and_the_answer_is_the_same(tmp_path):
+    reference = np.load(_reference(tmp_path))
+    counts = {}
+    for n in (1, 2, 3):
+        _, iterations, strip = run_flow(tmp_path, n, "-flow_pc_type", "mg", *TIGHT)
+        assert strip.group(2) == "mg"
+        counts[n] = (iterations["coupled_x"], iterations["coupled_y"], strip.group(3))
+        run = np.load(tmp_path / f"flow-n{n}.npz")
+        for field in reference.files:
+            difference = np.abs(run[field] - reference[field]).max() / \
+                np.abs(reference[field]).max()
+            print(f"-n {n} mg {field}: max relative difference to -n 1 bjacobi {difference:.2e}")
+            assert difference < 1e-9
+    print("iterations (coupled_x, coupled_y, strip) by ranks:", counts)
+    assert counts[1] == counts[2] == counts[3]
+
+
+def _reference(tmp_path):
+    """The -n 1 default-solver pressures."""
+    path = tmp_path / "reference"
+    path.mkdir()
+    run_flow(path, 1, *TIGHT)
+    return path / "flow-n1.npz"

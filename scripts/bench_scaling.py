@@ -2,7 +2,8 @@
 """Strong scaling of the PD-only and the coupled step on a 1e6-point grid.
 
 Runs ``scripts/scenes/scaling-pd.yaml`` and ``scaling-coupled.yaml`` with
-``mpirun -n N python -m pdflow run`` for each N of ``--ranks`` (default 1, 2; an
+``mpirun -n N python -m pdflow run`` (the coupled one with the default flow preconditioner and
+with ``-flow_pc_type mg``) for each N of ``--ranks`` (default 1, 2; an
 oversubscribed 4 is run with ``--check 4`` for correctness only: its timing means nothing on
 2 cores), and records one CSV per point (scene, ranks, commit, host, wall time per step,
 time per stage from the run's named stages, peak memory per point). Prints one table with
@@ -24,8 +25,13 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SCENES = {"pd": os.path.join(HERE, "scenes", "scaling-pd.yaml"),
-          "coupled": os.path.join(HERE, "scenes", "scaling-coupled.yaml")}
+# benchmark case -> (scene, PETSc options): the coupled step with the default flow
+# preconditioner (block Jacobi / ICC(1)) and with pdflow's geometric multigrid, whose CG
+# iteration count does not depend on the ranks.
+SCENES = {"pd": (os.path.join(HERE, "scenes", "scaling-pd.yaml"), []),
+          "coupled": (os.path.join(HERE, "scenes", "scaling-coupled.yaml"), []),
+          "coupled-mg": (os.path.join(HERE, "scenes", "scaling-coupled.yaml"),
+                         ["-flow_pc_type", "mg"])}
 STAGES = ("PD force", "Flow solve", "Flow assembly", "Update", "History", "Output")
 
 
@@ -46,7 +52,8 @@ def record(summary_path, csv_path, label=None):
            "points": summary["grid"]["points"], "steps": summary["steps"],
            "commit": commit(), "host": socket.gethostname(),
            "wall_per_step_s": summary["wall_time"] / steps,
-           "bytes_per_point": summary["memory"]["bytes_per_point"]}
+           "bytes_per_point": summary["memory"]["bytes_per_point"],
+           "cg_iterations_per_step": (summary.get("flow_solver") or {}).get("iterations_mean", 0.0)}
     for stage in STAGES:
         row[f"{stage} per step [s]"] = summary["time_per_stage"].get(stage, 0.0) / steps
     with open(csv_path, "w", newline="") as f:
@@ -58,8 +65,9 @@ def record(summary_path, csv_path, label=None):
 
 def run_point(scene_key, ranks, outdir, oversubscribe):
     case = os.path.join(outdir, f"{scene_key}-n{ranks}")
+    scene, options = SCENES[scene_key]
     command = ["mpirun", "-n", str(ranks)] + (["--oversubscribe"] if oversubscribe else []) + \
-        [sys.executable, "-m", "pdflow", "run", SCENES[scene_key], "-o", case]
+        [sys.executable, "-m", "pdflow", "run", scene, "-o", case] + options
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
     return record(os.path.join(case, "summary.json"),
@@ -111,17 +119,25 @@ def main():
 
 def print_table(rows, rank_counts):
     base = min(rank_counts)
-    print("| scene | ranks | s/step | efficiency | " + " | ".join(STAGES) + " | B/point |")
-    print("|---" * (5 + len(STAGES)) + "|")
+    print("| case | ranks | s/step | efficiency | " + " | ".join(STAGES) +
+          " | CG its/step | B/point |")
+    print("|---" * (6 + len(STAGES)) + "|")
     for (key, ranks), row in sorted(rows.items()):
         t1 = rows[key, base]["wall_per_step_s"] * base
         efficiency = t1 / (ranks * row["wall_per_step_s"])
         stages = " | ".join(f"{row[f'{s} per step [s]']:.4f}" for s in STAGES)
         print(f"| {key} | {ranks} | {row['wall_per_step_s']:.4f} | {efficiency:.2f} | {stages} "
-              f"| {row['bytes_per_point']:.0f} |")
+              f"| {row['cg_iterations_per_step']:.1f} | {row['bytes_per_point']:.0f} |")
+    coupled = [key for key in SCENES if key != "pd"]
+    best_base = min(rows[key, base]["wall_per_step_s"] for key in coupled)
     for ranks in rank_counts:
-        ratio = rows["coupled", ranks]["wall_per_step_s"] / rows["pd", ranks]["wall_per_step_s"]
-        print(f"coupled / PD-only cost per step at -n {ranks}: {ratio:.2f}")
+        times = {key: rows[key, ranks]["wall_per_step_s"] for key in coupled}
+        best = min(times, key=times.get)
+        ratio = times[best] / rows["pd", ranks]["wall_per_step_s"]
+        # the honest efficiency: fastest coupled solver at N ranks against the fastest at 1
+        efficiency = best_base * base / (ranks * times[best])
+        print(f"-n {ranks}: fastest coupled case {best}, coupled / PD-only cost per step "
+              f"{ratio:.2f}, efficiency against the fastest -n {base} case {efficiency:.2f}")
 
 
 if __name__ == "__main__":

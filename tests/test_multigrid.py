@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import mpi_env
+from conftest import mpi_env, read_history, read_summary
 
 SCRIPT = pathlib.Path(__file__).with_name("mpi_multigrid.py")
 FLOW_SCRIPT = pathlib.Path(__file__).with_name("mpi_flow_diffusion.py")
@@ -82,3 +82,28 @@ def _reference(tmp_path):
     path.mkdir()
     run_flow(path, 1, *TIGHT)
     return path / "flow-n1.npz"
+
+
+def test_consolidation_with_multigrid_on_1_2_and_3_ranks(pdflow, tmp_path):
+    # the column coarsens along its length only (12 x 400 -> ... -> 12 x 8)
+    args = ["--set", "time.t_end=0.004", "--set", "output.times=[0.004]"]
+    result = pdflow(["run", "consolidation", "-o", tmp_path / "default", *args], ranks=1)
+    assert result.returncode == 0, result.stderr
+    reference = read_history(tmp_path / "default")
+    totals = {}
+    for ranks in (1, 2, 3):
+        out = tmp_path / f"mg-n{ranks}"
+        result = pdflow(["run", "consolidation", "-o", out, *args, "-flow_pc_type", "mg"],
+                        ranks=ranks)
+        assert result.returncode == 0, result.stderr
+        solver = read_summary(out)["flow_solver"]
+        assert solver["pc_type"] == "mg" and solver["sub_pc"].startswith("7 levels, 12x400 >")
+        totals[ranks] = solver["iterations_total"]
+        curves = read_history(out)
+        for key in ("u_top", "p_bottom"):
+            scale = np.abs(reference[key]).max()
+            difference = np.abs(curves[key] - reference[key]).max() / scale
+            print(f"-n {ranks} mg {key}: max difference to -n 1 bjacobi {difference:.1e}")
+            assert scale > 0.0 and difference < 1e-8, key
+    print("CG iterations over the run by ranks:", totals)
+    assert totals[1] == totals[2] == totals[3]

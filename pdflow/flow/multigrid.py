@@ -137,10 +137,18 @@ def hierarchy(da, max_levels=None):
     return levels[::-1], operators[::-1], positions[::-1]
 
 
-# Options a command line may override (prefix flow_): Galerkin coarse operators, Chebyshev
-# smoothing with point Jacobi (partition-independent), a direct coarse solve.
-MG_DEFAULTS = {"pc_mg_galerkin": "both", "mg_levels_ksp_type": "chebyshev",
-               "mg_levels_pc_type": "jacobi", "mg_levels_ksp_max_it": 2}
+# Options a command line may override (prefix flow_): Galerkin coarse operators, one sweep
+# of damped point Jacobi before and after the coarse correction on every level (the same
+# sweep both ways keeps the V-cycle symmetric for CG; Jacobi is independent of the
+# partition), a direct coarse solve. The damping 0.8 keeps the sweep a contraction for
+# lambda_max(D^-1 A) up to 2.5 (9/4 for a Q1 mass matrix, less for its stiffness).
+# Measured on the 1e6-point coupled benchmark, -n 2 (CG iterations a step, flow solve a
+# step): Jacobi damped 0.6 / 0.7 / 0.8 / 0.9: 4.45 / 3.95 / 3.85 / 3.75, 0.259 / 0.244 /
+# 0.245 / 0.243 s; Chebyshev(2)/Jacobi 3.0, 0.324 s; Chebyshev(1) 4.5; one SOR sweep 4.2
+# (SOR is local to a rank: 2.05 on one), 0.398 s; block Jacobi/ICC(1) 16.0, 0.385 s.
+MG_DEFAULTS = {"pc_mg_galerkin": "both", "mg_levels_ksp_type": "richardson",
+               "mg_levels_pc_type": "jacobi", "mg_levels_ksp_richardson_scale": 0.8,
+               "mg_levels_ksp_max_it": 1}
 
 
 def configure_multigrid(pc, da, prefix="flow_"):

@@ -17,12 +17,18 @@ $LAUNCH 2 $PY -m pdflow doctor
 $LAUNCH 2 $PY -m pdflow run consolidation -o "$RESULTS/smoke" --set time.t_end=0.002 \
   --set output.times=[]
 
-# 3. strong scaling: the 1e6-point scenes at each rank count, one CSV per point
-for scene in scaling-pd scaling-coupled; do
+# 3. strong scaling: the 1e6-point scenes at each rank count, one CSV per point; the
+#    coupled scene also with the flow multigrid, whose iteration count does not grow with
+#    the ranks as block Jacobi's does
+for case in scaling-pd scaling-coupled scaling-coupled:mg; do
+  scene=${case%%:*}
+  options=()
+  label=$scene
+  if [ "$case" != "$scene" ]; then options=(-flow_pc_type mg); label=$scene-mg; fi
   for n in $RANKS_STRONG; do
-    out="$RESULTS/strong/$scene-n$n"
-    $LAUNCH "$n" $PY -m pdflow run "scripts/scenes/$scene.yaml" -o "$out"
-    $PY scripts/bench_scaling.py --record "$out/summary.json" --csv "$out.csv"
+    out="$RESULTS/strong/$label-n$n"
+    $LAUNCH "$n" $PY -m pdflow run "scripts/scenes/$scene.yaml" -o "$out" ${options[@]+"${options[@]}"}
+    $PY scripts/bench_scaling.py --record "$out/summary.json" --csv "$out.csv" --label "$label"
   done
 done
 
@@ -32,7 +38,8 @@ for n in $RANKS_WEAK; do
   out="$RESULTS/weak/scaling-pd-n$n"
   $LAUNCH "$n" $PY -m pdflow run scripts/scenes/scaling-pd.yaml -o "$out" \
     --set domain.width="$side" --set domain.height="$side"
-  $PY scripts/bench_scaling.py --record "$out/summary.json" --csv "$out.csv"
+  $PY scripts/bench_scaling.py --record "$out/summary.json" --csv "$out.csv" \
+    --label scaling-pd-weak
 done
 
 $PY scripts/scaling_report.py "$RESULTS" -o "$RESULTS/report"

@@ -99,9 +99,10 @@ def main():
                         help="oversubscribed rank counts run for correctness only")
     parser.add_argument("--record", metavar="SUMMARY", help="only turn a summary into a CSV")
     parser.add_argument("--csv", metavar="PATH", help="with --record: the CSV to write")
+    parser.add_argument("--label", help="with --record: the case name (default: the scene's)")
     args = parser.parse_args()
     if args.record:
-        record(args.record, args.csv or "point.csv")
+        record(args.record, args.csv or "point.csv", args.label)
         return
     os.makedirs(args.output, exist_ok=True)
     rows, cases = {}, {}

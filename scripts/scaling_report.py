@@ -42,11 +42,29 @@ def read_points(results):
     return rows
 
 
+WEAK = "-weak"    # the label suffix of weak-scaling runs (jobs/common.sh)
+
+
+def weak_table(rows):
+    """Measured weak scaling: efficiency T(1) / T(P) at a fixed number of points a rank."""
+    group = sorted((r for r in rows if r["scene"].endswith(WEAK)), key=lambda r: r["ranks"])
+    if not group:
+        return None
+    lines = ["| scene | ranks | points | s/step | efficiency |", "|---" * 5 + "|"]
+    base = group[0]
+    for row in group:
+        lines.append(f"| {row['scene']} | {row['ranks']} | {row['points']} "
+                     f"| {row['wall_per_step_s']:.4g} "
+                     f"| {base['wall_per_step_s'] / row['wall_per_step_s']:.2f} |")
+    return "\n".join(lines)
+
+
 def strong_table(rows):
     lines = ["| scene | ranks | points | s/step | speed-up | efficiency |", "|---" * 6 + "|"]
     by_scene = {}
     for row in rows:
-        by_scene.setdefault((row["scene"], row["points"]), []).append(row)
+        if not row["scene"].endswith(WEAK):
+            by_scene.setdefault((row["scene"], row["points"]), []).append(row)
     for (scene, points), group in sorted(by_scene.items()):
         group.sort(key=lambda r: r["ranks"])
         base = group[0]
@@ -93,7 +111,10 @@ def main():
     if not rows:
         raise SystemExit(f"no scaling CSVs under {args.results}")
     text = ["## Strong scaling (measured)", "", strong_table(rows), ""]
-    single = [r for r in rows if r["ranks"] == 1 and r["scene"].endswith("pd")]
+    weak = weak_table(rows)
+    if weak:
+        text += ["## Weak scaling (measured)", "", weak, ""]
+    single = [r for r in rows if r["ranks"] == 1 and r["scene"] == "scaling-pd"]
     if single:
         base = single[0]
         cost = base["wall_per_step_s"] / base["points"]
@@ -117,7 +138,7 @@ def plot(rows, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
-    scenes = sorted({r["scene"] for r in rows})
+    scenes = sorted({r["scene"] for r in rows if not r["scene"].endswith(WEAK)})
     for scene in scenes:
         group = sorted((r for r in rows if r["scene"] == scene), key=lambda r: r["ranks"])
         base = group[0]["wall_per_step_s"] * group[0]["ranks"]

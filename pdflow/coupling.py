@@ -31,7 +31,9 @@ class StaggeredPoroelastic(CentralDifference):
         if self.use_pd_coupling:
             pressure = self.solid.ghosted_scalar(self.flow.pressure())
             return self.solid.force(self.u, pressure, self.alpha)
-        return self.solid.force(self.u) + self.flow.fe_force_density()
+        f = self.solid.force(self.u)
+        f += self.flow.fe_force_density()
+        return f
 
     def advance(self, observe=None):
         if self.damage_to_flow is not None:

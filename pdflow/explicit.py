@@ -33,9 +33,13 @@ class CentralDifference:
         return self.solid.force(self.u)
 
     def acceleration(self):
+        """a^n = (f + b) / rho, computed in the force's own array (the kernel's output
+        buffer, which the next force call overwrites): a step allocates no field-sized
+        temporary, each of which would be 16 bytes a point on the memory peak."""
         with self.stages("PD force"):
             f = self.internal_force()
-        return (f + self.loads.body_force(self.t)) / self.rho
+        np.add(f, self.loads.body_force(self.t), out=f)
+        return np.divide(f, self.rho, out=f)
 
     def snapshot(self, v_minus, v_plus):
         return Snapshot(self, v_minus, v_plus)
@@ -48,12 +52,15 @@ class CentralDifference:
     def advance(self, observe=None):
         """One step from t_n to t_{n+1}; ``observe(snapshot)`` sees the state at t_n."""
         a = self.acceleration()
-        v_minus = self.v_half
-        self.v_half = v_minus + self.dt * a
+        dv = np.multiply(a, self.dt, out=a)
+        # an observed step needs v^{n-1/2} beside v^{n+1/2}: the only copy, and not every step
+        v_minus = None if observe is None else self.v_half.copy()
+        self.v_half += dv                                  # v^{n+1/2} = v^{n-1/2} + dt a^n
         if observe is not None:
             observe(self.snapshot(v_minus, self.v_half))
         with self.stages("Update"):
-            self.displacement()[...] += self.dt * self.v_half
+            du = np.multiply(self.v_half, self.dt, out=dv)  # dv is spent: reuse its array
+            self.displacement()[...] += du
         self.step_index += 1
         self.t = self.step_index * self.dt
 
@@ -75,7 +82,9 @@ class CentralDifference:
 
     def observe_now(self, observe):
         """Show the state at the current t_n without advancing (one force evaluation)."""
-        v_plus = self.v_half + self.dt * self.acceleration()
+        a = self.acceleration()
+        v_plus = np.multiply(a, self.dt, out=a)           # in the force's array, as ``advance``
+        v_plus += self.v_half
         observe(self.snapshot(self.v_half, v_plus))
 
     def destroy(self):
@@ -117,7 +126,9 @@ class Snapshot:
         energy too (without it the conserved sum would not be conserved)."""
         model = self.model
         V = model.grid.dx * model.grid.dx
-        kinetic = 0.5 * model.rho * V * float(np.sum(self.v_minus * self.v_plus))
+        # vdot of the flat views: no temporary of 16 bytes a point at the memory peak
+        kinetic = 0.5 * model.rho * V * float(np.vdot(np.ravel(self.v_minus),
+                                                      np.ravel(self.v_plus)))
         with model.stages("Energy"):
             W = model.solid.strain_energy_density_of_last_force()
             layer = model.solid.layer_strain_energy_of_last_force()

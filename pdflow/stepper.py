@@ -290,12 +290,8 @@ class HealthCheck:
     def check(self, step, t, fields):
         """Every field node by node: NaN/Inf, or beyond its limit; the first bad field (in
         the order of ``fields``) is diagnosed at its worst node, the others are named."""
-        magnitudes, bad = {}, []
-        for name, values in fields.items():
-            magnitude = np.abs(values) if values.ndim == 2 else np.linalg.norm(values, axis=-1)
-            magnitudes[name] = magnitude
-            limit = self.limits.get(name, np.inf)
-            bad.append(bool((~np.isfinite(magnitude) | (magnitude > limit)).any()))
+        bad = [not self.within(values, self.limits.get(name, np.inf))
+               for name, values in fields.items()]
         local = np.array(bad, dtype=np.int32)
         anywhere = np.empty_like(local)
         self.comm.Allreduce(local, anywhere, op=MPI.MAX)
@@ -303,7 +299,8 @@ class HealthCheck:
             return
         names = [name for name, b in zip(fields, anywhere) if b]
         name = names[0]
-        magnitude, limit = magnitudes[name], self.limits.get(name, np.inf)
+        values, limit = fields[name], self.limits.get(name, np.inf)
+        magnitude = np.abs(values) if values.ndim == 2 else np.linalg.norm(values, axis=-1)
         worst, gi, gj = self.worst_node(np.where(np.isfinite(magnitude), magnitude, np.inf))
         what = "not finite" if not np.isfinite(worst) else \
             f"{worst:.3e} beyond the limit {limit:.3e}"
@@ -311,6 +308,18 @@ class HealthCheck:
         raise InstabilityError(
             f"numerical instability at step {step}, t = {t:.6e} s: {name} is {what} at node "
             f"{self.where(gi, gj)}{also}")
+
+    @staticmethod
+    def within(values, limit):
+        """Whether every value is finite with magnitude <= limit. From the largest square
+        (vector fields, [j, i, c]) or the largest and smallest value (scalar fields): one
+        array of 8 bytes a point at most, not the magnitudes (NaN fails every comparison,
+        so it is never within)."""
+        if values.size == 0:
+            return True
+        if values.ndim == 2:
+            return bool(max(values.max(), -values.min()) <= limit)
+        return bool(np.einsum("...c,...c->...", values, values).max() <= limit * limit)
 
     def worst_node(self, score):
         """(value, i, j) of the largest score over all ranks (collective)."""

@@ -356,7 +356,8 @@ def test_mpi_runs_give_the_same_pressures(tmp_path):
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_matrix_free_coupling_equals_the_assembled_one(tmp_path, n):
     # Qt du and Q p of the stencil (compiled loops and their numpy version) against the
-    # assembled Qt, heterogeneous alpha, every kind of mirror side, on 1, 2 and 3 ranks.
+    # assembled Qt, heterogeneous alpha, every kind of mirror side, on 1, 2 and 3 ranks; and
+    # the flow system's stencil product against the assembled system matrix.
     out = tmp_path / "q1.json"
     command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(COUPLING_SCRIPT),
                str(out)]
@@ -370,6 +371,7 @@ def test_matrix_free_coupling_equals_the_assembled_one(tmp_path, n):
     for mirror, case in report["results"].items():
         for variant, errors in case.items():
             print(f"-n {n} {mirror:28s} {variant:8s} Qt du {errors['divergence']:.1e}  "
-                  f"Q p {errors['pressure_force']:.1e}")
+                  f"Q p {errors['pressure_force']:.1e}  A x {errors['system_operator']:.1e}")
             assert errors["divergence"] < 1e-14
             assert errors["pressure_force"] < 1e-14
+            assert errors["system_operator"] < 1e-14

@@ -348,6 +348,15 @@ class FlowMatrices:
         self._cols_p = self._mirror_rows = self._mirror_u_signs = self._source = None
         self.storage = self.mobility = None
 
+    def release_mobility(self):
+        """Free H as well, once the solver holds its product in another form (ThetaStep(frozen=True):
+        the stencil weights, 40 bytes a point instead of 112). Only after release_storage."""
+        if self.S is not None:
+            raise RuntimeError("release_mobility comes after release_storage")
+        self.H.destroy()
+        self.H = None
+        del self._terms["mobility"]
+
     def destroy(self):
         for mat, *_ in self._terms.values():
             mat.destroy()

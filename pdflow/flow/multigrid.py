@@ -137,30 +137,57 @@ def hierarchy(da, max_levels=None):
     return levels[::-1], operators[::-1], positions[::-1]
 
 
-# Options a command line may override (prefix flow_): Galerkin coarse operators, one sweep
-# of damped point Jacobi before and after the coarse correction on every level (the same
-# sweep both ways keeps the V-cycle symmetric for CG; Jacobi is independent of the
-# partition), a direct coarse solve. The damping 0.8 keeps the sweep a contraction for
-# lambda_max(D^-1 A) up to 2.5 (9/4 for a Q1 mass matrix, less for its stiffness).
-# Measured on the 1e6-point coupled benchmark, -n 2 (CG iterations a step, flow solve a
-# step): Jacobi damped 0.6 / 0.7 / 0.8 / 0.9: 4.45 / 3.95 / 3.85 / 3.75, 0.259 / 0.244 /
-# 0.245 / 0.243 s; Chebyshev(2)/Jacobi 3.0, 0.324 s; Chebyshev(1) 4.5; one SOR sweep 4.2
-# (SOR is local to a rank: 2.05 on one), 0.398 s; block Jacobi/ICC(1) 16.0, 0.385 s.
-MG_DEFAULTS = {"pc_mg_galerkin": "both", "mg_levels_ksp_type": "richardson",
-               "mg_levels_pc_type": "jacobi", "mg_levels_ksp_richardson_scale": 0.8,
-               "mg_levels_ksp_max_it": 1}
+# Options a command line may override (prefix flow_): one sweep of damped point Jacobi
+# before and after the coarse correction on every level (the same sweep both ways keeps the
+# V-cycle symmetric for CG; Jacobi is independent of the partition), a direct coarse solve.
+# The damping 0.8 keeps the sweep a contraction for lambda_max(D^-1 A) up to 2.5 (9/4 for a
+# Q1 mass matrix, less for its stiffness). Measured on the 1e6-point coupled benchmark,
+# -n 2, assembled finest operator (CG iterations a step, flow solve a step): Jacobi damped
+# 0.6 / 0.7 / 0.8 / 0.9: 4.45 / 3.95 / 3.85 / 3.75, 0.259 / 0.244 / 0.245 / 0.243 s;
+# Chebyshev(2)/Jacobi 3.0, 0.324 s; Chebyshev(1) 4.5; one SOR sweep 4.2 (SOR is local to a
+# rank: 2.05 on one), 0.398 s; block Jacobi/ICC(1) 16.0, 0.385 s.
+MG_DEFAULTS = {"mg_levels_ksp_type": "richardson", "mg_levels_pc_type": "jacobi",
+               "mg_levels_ksp_richardson_scale": 0.8, "mg_levels_ksp_max_it": 1}
 
 
-def configure_multigrid(pc, da, prefix="flow_"):
-    """Make ``pc`` a geometric multigrid on ``da``'s hierarchy; returns the levels' DMDAs
-    and interpolations (the PC references them; the caller keeps them for destroy)."""
-    levels, operators, _ = hierarchy(da)
-    pc.setType("mg")
-    pc.setMGLevels(len(levels))
-    for level, P in enumerate(operators, start=1):
-        pc.setMGInterpolation(level, P)
-    options = PETSc.Options(prefix)
-    for key, value in MG_DEFAULTS.items():
-        if not options.hasName(key):
-            options[key] = value
-    return levels, operators
+class FlowMultigrid:
+    """PCMG on the flow DMDA's hierarchy, with Galerkin coarse operators P^T A P computed
+    here rather than by PCMG: the solver's operator on the finest level may be a shell (the
+    stencil product, pdflow/flow/operator.py), which PCMG's own Galerkin option would have to
+    multiply; the products are of the assembled matrix A, which ``update`` takes again after
+    every rebuild (a fractured scene's coefficients change)."""
+
+    def __init__(self, da):
+        self.levels, self.interpolations, _ = hierarchy(da)
+        self.coarse_operators = [None] * (len(self.levels) - 1)
+
+    def configure(self, pc, prefix="flow_"):
+        """Make ``pc`` this multigrid (before its setFromOptions)."""
+        pc.setType("mg")
+        pc.setMGLevels(len(self.levels))
+        for level, P in enumerate(self.interpolations, start=1):
+            pc.setMGInterpolation(level, P)
+        options = PETSc.Options(prefix)
+        for key, value in MG_DEFAULTS.items():
+            if not options.hasName(key):
+                options[key] = value
+        self.pc = pc
+
+    def update(self, A):
+        """Coarse operators P_l^T A_l P_l from the finest assembled A down (reusing their
+        storage after the first call), set on each coarse level's smoother."""
+        fine = A
+        for level in range(len(self.levels) - 2, -1, -1):
+            P = self.interpolations[level]
+            self.coarse_operators[level] = fine.PtAP(P, result=self.coarse_operators[level])
+            fine = self.coarse_operators[level]
+            self.pc.getMGSmoother(level).setOperators(fine, fine)
+
+    def sizes(self):
+        """Node counts of the levels, finest first, as 'NXxNY' strings."""
+        return ["x".join(map(str, da.getSizes())) for da in self.levels[::-1]]
+
+    def destroy(self):
+        for obj in self.levels[:-1] + self.interpolations + self.coarse_operators:
+            if obj is not None:
+                obj.destroy()

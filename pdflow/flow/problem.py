@@ -39,11 +39,11 @@ class FlowProblem:
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
+        # Coefficients that never change (no fracture): the solver keeps only what its
+        # step needs.
         self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
-                                dirichlet_values=flow_scene["drained_pressure"])
-        if not fractured:
-            # Coefficients that never change: the solver keeps its own system matrix.
-            self.matrices.release_storage()
+                                dirichlet_values=flow_scene["drained_pressure"],
+                                frozen=not fractured)
         self.p = self.da.createGlobalVec()
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))
@@ -51,7 +51,8 @@ class FlowProblem:
         self.solver.remember(self.p)
         self.sources = [(source["start"], self.point_source(source))
                         for source in flow_scene["sources"]]
-        self.q = self.da.createGlobalVec()
+        # the sum of the active sources (none without sources: 8 bytes a point saved)
+        self.q = self.da.createGlobalVec() if self.sources else None
         self._active = None
         self.force_vec = grid.da_vector.createGlobalVec()
 
@@ -98,7 +99,8 @@ class FlowProblem:
         the crack loads its faces) while the flow row drops the volumetric coupling there.
         """
         self.matrices.pressure_force(self.p, self.force_vec)
-        return self.grid.vector_array(self.force_vec) / (self.grid.dx * self.grid.dx)
+        force = self.grid.vector_array(self.force_vec)
+        return np.divide(force, self.grid.dx * self.grid.dx, out=force)   # in place
 
     def destroy(self):
         self.solver.destroy()
@@ -106,4 +108,6 @@ class FlowProblem:
         for _, q in self.sources:
             q.destroy()
         for obj in (self.p, self.q, self.force_vec, self.da):
+            if obj is None:
+                continue
             obj.destroy()

@@ -17,8 +17,9 @@ step sets them first), the free rows of the right-hand side need only A and H:
 
 because p^n - g vanishes on the prescribed nodes, whose zeroed columns of A therefore do
 not matter.  So S is needed only to build A: a scene whose flow coefficients never change
-(no fracture) releases it after the first build (FlowMatrices.release_storage, about 110
-bytes a point).  The prescribed rows of b are g.
+(no fracture; ``frozen``) releases it after the first build (about 110 bytes a point), and
+with the compiled stencil (operator.py) keeps H and, under multigrid, A only as stencil
+weights.  The prescribed rows of b are g.
 
 The system is divided by the mean diagonal of A: in SI units the entries of A are ~1e-17
 (s h^2, dt k/mu_w), below the absolute zero-pivot tolerances of PETSc's factorisations
@@ -30,7 +31,9 @@ import numpy as np
 from petsc4py import PETSc
 
 from pdflow.errors import InstabilityError
-from pdflow.flow.multigrid import configure_multigrid
+from pdflow.flow.multigrid import FlowMultigrid
+from pdflow.flow.operator import StencilOperator
+from pdflow.flow.stencil import LIBRARY
 
 # Measured on the 400 x 160 forerunning grid (dt = 1e-7 s, theta = 0.5, one rank): CG with
 # block Jacobi / ICC(0) took 20 iterations and 22 ms a step, 26 ms when the coefficients had
@@ -61,9 +64,12 @@ class ThetaStep:
     dt, theta         time step [s] and theta in [0, 1] (1: backward Euler, 0.5: Crank-Nicolson)
     dirichlet_rows    global indices of owned nodes with prescribed pressure
     dirichlet_values  their pressures [Pa], scalar or one per row
+    frozen            the coefficients never change (no fracture): the assembled matrices
+                      that a step does not need are released (a rebuild is then refused)
     """
 
-    def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0):
+    def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
+                 frozen=False):
         self.matrices, self.theta = matrices, float(theta)
         self.dt = float(dt)
         S = matrices.S
@@ -79,17 +85,32 @@ class ThetaStep:
         # the same rows as positions in this rank's part of a Vec
         self._local_rows = self._rows - self._rhs.getOwnershipRange()[0]
         self.set_dirichlet_values(dirichlet_values)
+        # The operator CG multiplies by: the stencil read out of A (3.1 against 10.4 ms a
+        # product at 1e6 points), if compiled and not switched off by
+        # -flow_stencil_operator false; A itself stays the preconditioner's matrix.
+        self.stencil = self.h_stencil = None
+        if LIBRARY is not None and PETSc.Options("flow_").getBool("stencil_operator", True):
+            self.stencil = StencilOperator(matrices.da_p)
         self._built_revision = None
-        self._build_system()
-        self._multigrid = ([], [])                 # levels and interpolations of -pc_type mg
+        self.multigrid = None                      # the hierarchy of -flow_pc_type mg
+        self._assemble_system()
+        if frozen:
+            # released before the read-outs, so that set-up holds at most two AIJ matrices
+            self.matrices.release_storage()
+        if self.stencil is not None:
+            self.stencil.read(self.A)
+        if frozen:
+            self._release_mobility()
         self.ksp = self._create_ksp()
+        if frozen and self.multigrid is not None and self.stencil is not None:
+            self._release_system_matrix()
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
 
     def _create_ksp(self):
         ksp = PETSc.KSP().create(comm=self.A.getComm())
         ksp.setOptionsPrefix("flow_")
-        ksp.setOperators(self.A)
+        ksp.setOperators(self.operator(), self.A)
         ksp.setType(KSP_DEFAULTS["ksp_type"])
         ksp.getPC().setType(KSP_DEFAULTS["pc_type"])
         ksp.setTolerances(rtol=KSP_DEFAULTS["rtol"], max_it=KSP_DEFAULTS["max_it"])
@@ -97,7 +118,9 @@ class ThetaStep:
         ksp.setInitialGuessNonzero(True)
         if PETSc.Options("flow_").getString("pc_type", KSP_DEFAULTS["pc_type"]) == "mg":
             # PCMG needs its interpolations before setFromOptions reads the level options
-            self._multigrid = configure_multigrid(ksp.getPC(), self.matrices.da_p)
+            self.multigrid = FlowMultigrid(self.matrices.da_p)
+            self.multigrid.configure(ksp.getPC())
+            self.multigrid.update(self.A)
         ksp.setFromOptions()
         if ksp.getPC().getType() == "bjacobi":
             # The blocks' KSPs exist only after setup and read flow_sub_ options then, so
@@ -138,11 +161,20 @@ class ThetaStep:
             self.dt, self._built_revision = float(dt), None
 
     def _build_system(self):
+        """A from the current coefficients, and what is read out of it: the stencil
+        weights and the multigrid's coarse operators."""
+        self._assemble_system()
+        if self.stencil is not None:
+            self.stencil.read(self.A)
+        if self.multigrid is not None:
+            self.multigrid.update(self.A)
+
+    def _assemble_system(self):
         """A = (S + theta dt H) / mean diagonal, prescribed rows and columns set to I."""
         m = self.matrices
         if m.S is None:
             raise RuntimeError("the flow system must be rebuilt, but the storage matrix was "
-                               "released (FlowMatrices.release_storage)")
+                               "released (ThetaStep(frozen=True))")
         same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
         m.S.copy(self.A, structure=same)
         self.A.axpy(self.theta * self.dt, m.H, structure=same)
@@ -152,6 +184,28 @@ class ThetaStep:
         self.A.zeroRowsColumns(self._rows, diag=1.0)
         self.A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         self._built_revision = m.revision
+
+    def _release_mobility(self):
+        """For coefficients that never change (``frozen``), S went once A was built (the
+        right-hand side needs A and H only); with the compiled stencil H goes too, its
+        stencil weights serving the right-hand side (40 bytes a point instead of 112)."""
+        if self.stencil is not None:
+            self.h_stencil = StencilOperator(self.matrices.da_p, share=self.stencil)
+            self.h_stencil.read(self.matrices.H)
+            self.matrices.release_mobility()
+
+    def _release_system_matrix(self):
+        """Under multigrid with the stencil and frozen coefficients the coarse operators are
+        built and the smoother needs only a diagonal: the assembled A goes as well, and the
+        solver holds no AIJ matrix of the finest grid."""
+        shell = self.stencil.as_matrix(self.A)
+        self.ksp.setOperators(shell, shell)
+        self.A.destroy()
+        self.A = None
+
+    def operator(self):
+        """The system matrix as the solver applies it: the stencil shell or A."""
+        return self.A if self.stencil is None else self.stencil.as_matrix(self.A)
 
     def step(self, p, q=None, u_now=None, u_prev=None):
         """Overwrite p = p^n with p^{n+1} (its prescribed nodes are set to g first); q: nodal
@@ -163,8 +217,8 @@ class ThetaStep:
         self._set_prescribed(p, self._g)                   # p^n = g on the prescribed nodes
         p.copy(work)
         self._set_prescribed(work, 0.0)                    # p^n - g
-        self.A.mult(work, rhs)                             # scale A (p^n - g)
-        m.H.mult(p, work)
+        self.operator().mult(work, rhs)                    # scale A (p^n - g)
+        (m.H if self.h_stencil is None else self.h_stencil).mult(p, work)
         rhs.axpy(-dt * self._scale, work)
         if q is not None:
             rhs.axpy(dt * self._scale, q)
@@ -205,11 +259,11 @@ class ThetaStep:
             sub = options.getString("pc_type", "ilu")
             if sub in ("icc", "ilu"):
                 sub += f"({options.getInt('pc_factor_levels', 0)})"
-        elif pc.getType() == "mg":
-            sub = f"{pc.getMGLevels()} levels, " + " > ".join(
-                "x".join(map(str, da.getSizes())) for da in self._multigrid[0][::-1])
+        elif pc.getType() == "mg" and self.multigrid is not None:
+            sub = f"{pc.getMGLevels()} levels, " + " > ".join(self.multigrid.sizes())
         coupling = self.matrices.coupling
         return {"ksp_type": self.ksp.getType(), "pc_type": pc.getType(), "sub_pc": sub,
+                "operator": "assembled" if self.stencil is None else "stencil",
                 "coupling": "assembled" if coupling is None else
                             ("compiled" if coupling.library is not None else "numpy"),
                 "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
@@ -219,8 +273,12 @@ class ThetaStep:
 
     def destroy(self):
         self.ksp.destroy()
-        self.A.destroy()
-        for obj in self._multigrid[0][:-1] + self._multigrid[1]:    # not the flow DMDA
-            obj.destroy()
+        for stencil in (self.h_stencil, self.stencil):   # the sharing one first
+            if stencil is not None:
+                stencil.destroy()
+        if self.A is not None:
+            self.A.destroy()
+        if self.multigrid is not None:
+            self.multigrid.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous):
             v.destroy()

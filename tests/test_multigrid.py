@@ -107,3 +107,40 @@ def test_consolidation_with_multigrid_on_1_2_and_3_ranks(pdflow, tmp_path):
             assert scale > 0.0 and difference < 1e-8, key
     print("CG iterations over the run by ranks:", totals)
     assert totals[1] == totals[2] == totals[3]
+
+
+FRACTURED = ["forerunning-saturated", "--set", "grid.dx=0.005", "--set", "time.dt=auto",
+             "--set", "time.t_end=1e-4", "--set", "output.times=[1e-4]",
+             "--set", "output.damage_map_times=[]", "--set", "output.pressure_map_times=[]",
+             *TIGHT]
+
+
+def test_fractured_flow_under_multigrid_and_without_the_stencil(pdflow, tmp_path):
+    # Damage changes the flow coefficients every 10 steps: the stencil weights and the
+    # multigrid's coarse operators are read again from each rebuilt matrix. Same bonds
+    # broken, same fields as the default solver; multigrid's iterations rank-independent.
+    from pdflow.io.fields import read_field
+    runs = {"default -n 1": (1, []), "mg -n 1": (1, ["-flow_pc_type", "mg"]),
+            "mg -n 3": (3, ["-flow_pc_type", "mg"]),
+            "assembled -n 2": (2, ["-flow_stencil_operator", "false"])}
+    results = {}
+    for name, (ranks, options) in runs.items():
+        out = tmp_path / name.replace(" ", "_")
+        result = pdflow(["run", *FRACTURED, "-o", out, *options], ranks=ranks)
+        assert result.returncode == 0, result.stderr
+        results[name] = (out, read_summary(out)["flow_solver"], read_history(out))
+    reference_out, solver, reference = results["default -n 1"]
+    assert solver["operator"] == "stencil" and solver["pc_type"] == "bjacobi"
+    assert reference["broken_bonds"][-1] > 0                 # the crack grew
+    for name, (out, solver, history) in results.items():
+        assert np.array_equal(history["broken_bonds"], reference["broken_bonds"]), name
+        for field in ("displacement", "pressure"):
+            expected = read_field(reference_out / "fields.h5", field, 0)
+            difference = np.abs(read_field(out / "fields.h5", field, 0) - expected).max() / \
+                np.abs(expected).max()
+            print(f"{name}: {solver['pc_type']}/{solver['operator']}, "
+                  f"{solver['iterations_mean']:.2f} CG its a step; {field} differs by "
+                  f"{difference:.1e}")
+            assert difference < 1e-9, (name, field)
+    assert results["assembled -n 2"][1]["operator"] == "assembled"
+    assert results["mg -n 1"][1]["iterations_total"] == results["mg -n 3"][1]["iterations_total"]

@@ -16,8 +16,18 @@ each time, so
 with c, the cost per point and step, taken from the measured 1-rank run, and latency and
 bandwidth network parameters given on the command line (defaults: 2 us, 5 GB/s per rank,
 InfiniBand-class). Collective reductions (probes, once every history step) add
-log2(P) * latency per reduction. The model is for the PD step; the coupled step's CG adds
-two reductions and one halo exchange per iteration, which this model leaves out.
+log2(P) * latency per reduction.
+
+The coupled step is modelled for the flow multigrid (``scaling-coupled-mg`` runs), whose CG
+iteration count k does not depend on the ranks (measured on 1-3 ranks); block Jacobi's grows
+with them and is not modelled. Its flow part adds, per step,
+    c_f N + (k + 2) [2 log2(P) latency + sum over levels l of 4 (8 latency +
+              8 bytes * 4 n_l / bandwidth)] + (k + 2) T_coarse(P)
+with c_f the measured 1-rank flow cost per point (coupled-mg minus PD), n_l = n / 2^l the
+block side on level l (levels while n_l >= 2), four one-value halo exchanges a level and
+V-cycle (smoothing before and after, residual, transfer), and T_coarse the redundant direct
+solve of the coarsest grid, which grows with P (about 4 P nodes, band 2 sqrt(P)): 32 P^1.5
+flops at an assumed 1 GFlop/s plus the gather of its right-hand side.
 """
 
 import argparse
@@ -39,6 +49,7 @@ def read_points(results):
         for key in ("ranks", "points", "steps"):
             row[key] = int(row[key])
         row["wall_per_step_s"] = float(row["wall_per_step_s"])
+        row["cg_iterations_per_step"] = float(row.get("cg_iterations_per_step") or 0.0)
     return rows
 
 
@@ -96,6 +107,49 @@ def weak_model(cost_per_point, points_per_rank, ghost, latency, bandwidth, ranks
     return out
 
 
+def coupled_weak_model(pd_cost, flow_cost, iterations, points_per_rank, ghost, latency,
+                       bandwidth, ranks, flop_rate=1e9):
+    """Projected coupled (multigrid) step and its weak-scaling efficiency (see the module
+    docstring)."""
+    n = math.sqrt(points_per_rank)
+    out = []
+    for p in ranks:
+        pd = pd_cost * points_per_rank
+        flow = flow_cost * points_per_rank
+        if p > 1:
+            pd += halo_time(points_per_rank, ghost, latency, bandwidth) + math.log2(p) * latency
+            per_cycle, side = 2 * math.log2(p) * latency, n
+            while side >= 2:
+                per_cycle += 4 * (8 * latency + 8.0 * 4 * side / bandwidth)
+                side /= 2
+            coarse = 32 * p ** 1.5 / flop_rate + math.log2(p) * latency + 8.0 * 4 * p / bandwidth
+            flow += (iterations + 2) * (per_cycle + coarse)
+        total = pd + flow
+        out.append((p, total, (pd_cost + flow_cost) * points_per_rank / total))
+    return out
+
+
+def coupled_model_text(rows, args, ranks):
+    """The coupled weak-scaling model's lines, or [] without 1-rank PD and coupled-mg runs."""
+    def single(suffix):
+        found = [r for r in rows if r["ranks"] == 1 and r["scene"] in (suffix, "scaling-" + suffix)]
+        return found[0] if found else None
+    pd, mg = single("pd"), single("coupled-mg")
+    if pd is None or mg is None or not mg.get("cg_iterations_per_step"):
+        return []
+    pd_cost = pd["wall_per_step_s"] / pd["points"]
+    flow_cost = (mg["wall_per_step_s"] - pd["wall_per_step_s"]) / mg["points"]
+    iterations = mg["cg_iterations_per_step"]
+    model = coupled_weak_model(pd_cost, flow_cost, iterations, mg["points"], args.ghost,
+                               args.latency, args.bandwidth, ranks)
+    lines = ["## Weak scaling of the coupled step with the flow multigrid (model)", "",
+             f"PD cost c = {pd_cost:.3e} s and flow cost c_f = {flow_cost:.3e} s a point and "
+             f"step, {iterations:.2f} CG iterations a step (measured, 1 rank, {mg['points']} "
+             "points); network as above; coarse solve at 1 GFlop/s (assumed)", "",
+             "| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"]
+    return lines + [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model] + [""]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results")
@@ -114,7 +168,7 @@ def main():
     weak = weak_table(rows)
     if weak:
         text += ["## Weak scaling (measured)", "", weak, ""]
-    single = [r for r in rows if r["ranks"] == 1 and r["scene"] == "scaling-pd"]
+    single = [r for r in rows if r["ranks"] == 1 and r["scene"] in ("pd", "scaling-pd")]
     if single:
         base = single[0]
         cost = base["wall_per_step_s"] / base["points"]
@@ -125,7 +179,8 @@ def main():
                  f"{base['points']} points); latency {args.latency:g} s, bandwidth "
                  f"{args.bandwidth:g} B/s, ghost width {args.ghost} (assumed)", "",
                  "| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"]
-        text += [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model]
+        text += [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model] + [""]
+        text += coupled_model_text(rows, args, ranks)
     report = "\n".join(text) + "\n"
     print(report)
     with open(os.path.join(out, "scaling.md"), "w") as f:

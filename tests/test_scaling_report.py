@@ -44,4 +44,14 @@ def test_strong_and_weak_tables(tmp_path):
     assert "| scaling-pd-weak | 4 | 4000000 | 0.125 | 0.88 |" in weak
     # the model takes its cost per point from the 1-rank strong PD run: 0.12 s / 1e6
     assert "c = 1.200e-07 s" in weak
+    # the coupled multigrid model: flow cost (0.6 - 0.12) s / 1e6 points, 4 CG iterations
+    coupled = weak.split("## Weak scaling of the coupled step with the flow multigrid")[1]
+    assert "c_f = 4.800e-07 s" in coupled and "4.00 CG iterations" in coupled
+    rows = [line.split("|")[1:4] for line in coupled.splitlines() if line.startswith("| ")
+            and line.split("|")[1].strip().isdigit()]
+    ranks = [int(r[0]) for r in rows]
+    efficiency = [float(r[2]) for r in rows]
+    assert ranks[0] == 1 and ranks[-1] == 1024 and float(rows[0][1]) == 0.6
+    assert efficiency[0] == 1.0 and all(a >= b for a, b in zip(efficiency, efficiency[1:]))
+    assert efficiency[-1] < efficiency[1]     # the coarse solve grows with the ranks
     assert (tmp_path / "report" / "scaling.png").stat().st_size > 10000

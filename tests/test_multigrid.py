@@ -144,3 +144,22 @@ def test_fractured_flow_under_multigrid_and_without_the_stencil(pdflow, tmp_path
             assert difference < 1e-9, (name, field)
     assert results["assembled -n 2"][1]["operator"] == "assembled"
     assert results["mg -n 1"][1]["iterations_total"] == results["mg -n 3"][1]["iterations_total"]
+
+
+@pytest.mark.parametrize("options", [["-flow_stencil_operator", "false"],
+                                     ["-flow_stencil_operator", "false", "-flow_pc_type", "mg"]])
+def test_unfractured_flow_without_the_stencil_keeps_its_matrices(pdflow, tmp_path, options):
+    # without the stencil nothing but S may be released: the same answer from AIJ products
+    args = ["--set", "time.t_end=0.004", "--set", "output.times=[0.004]"]
+    result = pdflow(["run", "consolidation", "-o", tmp_path / "default", *args], ranks=2)
+    assert result.returncode == 0, result.stderr
+    result = pdflow(["run", "consolidation", "-o", tmp_path / "aij", *args, *options], ranks=2)
+    assert result.returncode == 0, result.stderr
+    assert read_summary(tmp_path / "default")["flow_solver"]["operator"] == "stencil"
+    assert read_summary(tmp_path / "aij")["flow_solver"]["operator"] == "assembled"
+    reference, curves = read_history(tmp_path / "default"), read_history(tmp_path / "aij")
+    for key in ("u_top", "p_bottom"):
+        scale = np.abs(reference[key]).max()
+        difference = np.abs(curves[key] - reference[key]).max() / scale
+        print(f"{' '.join(options)}: {key} differs from the stencil run by {difference:.1e}")
+        assert scale > 0.0 and difference < 1e-8, key

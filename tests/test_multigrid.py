@@ -163,3 +163,16 @@ def test_unfractured_flow_without_the_stencil_keeps_its_matrices(pdflow, tmp_pat
         difference = np.abs(curves[key] - reference[key]).max() / scale
         print(f"{' '.join(options)}: {key} differs from the stencil run by {difference:.1e}")
         assert scale > 0.0 and difference < 1e-8, key
+
+
+def test_the_scene_chooses_the_preconditioner_and_the_command_line_wins(pdflow, tmp_path):
+    args = ["consolidation", "--set", "time.t_end=0.0005", "--set", "output.times=[]"]
+    chosen = {}
+    for name, extra in (("default", []), ("scene", ["--set", "flow.preconditioner=mg"]),
+                        ("command line", ["--set", "flow.preconditioner=mg",
+                                          "-flow_pc_type", "bjacobi"])):
+        out = tmp_path / name.replace(" ", "_")
+        result = pdflow(["run", *args, *extra, "-o", out], ranks=2)
+        assert result.returncode == 0, result.stderr
+        chosen[name] = read_summary(out)["flow_solver"]["pc_type"]
+    assert chosen == {"default": "bjacobi", "scene": "mg", "command line": "bjacobi"}

@@ -43,7 +43,8 @@ class FlowProblem:
         # step needs.
         self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                 dirichlet_values=flow_scene["drained_pressure"],
-                                frozen=not fractured)
+                                frozen=not fractured,
+                                preconditioner=properties.preconditioner)
         self.p = self.da.createGlobalVec()
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, flow_scene["drained_pressure"]))

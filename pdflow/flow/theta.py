@@ -66,11 +66,14 @@ class ThetaStep:
     dirichlet_values  their pressures [Pa], scalar or one per row
     frozen            the coefficients never change (no fracture): the assembled matrices
                       that a step does not need are released (a rebuild is then refused)
+    preconditioner    "bjacobi" (block Jacobi / ICC(1)) or "mg" (multigrid.py), unless the
+                      command line gives -flow_pc_type
     """
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 frozen=False):
+                 frozen=False, preconditioner=KSP_DEFAULTS["pc_type"]):
         self.matrices, self.theta = matrices, float(theta)
+        self.preconditioner = preconditioner
         self.dt = float(dt)
         S = matrices.S
         self.A = S.duplicate(copy=False)
@@ -112,11 +115,14 @@ class ThetaStep:
         ksp.setOptionsPrefix("flow_")
         ksp.setOperators(self.operator(), self.A)
         ksp.setType(KSP_DEFAULTS["ksp_type"])
-        ksp.getPC().setType(KSP_DEFAULTS["pc_type"])
+        # the command line's choice first: a PC made "mg" and then switched keeps PCMG's
+        # use of the operator (a shell here) for the factorisation of block Jacobi
+        pc_type = PETSc.Options("flow_").getString("pc_type", self.preconditioner)
+        ksp.getPC().setType(pc_type)
         ksp.setTolerances(rtol=KSP_DEFAULTS["rtol"], max_it=KSP_DEFAULTS["max_it"])
         # the step passes 2 p^n - p^{n-1} as the first guess for p^{n+1}
         ksp.setInitialGuessNonzero(True)
-        if PETSc.Options("flow_").getString("pc_type", KSP_DEFAULTS["pc_type"]) == "mg":
+        if pc_type == "mg":
             # PCMG needs its interpolations before setFromOptions reads the level options
             self.multigrid = FlowMultigrid(self.matrices.da_p)
             self.multigrid.configure(ksp.getPC())

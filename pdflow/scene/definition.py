@@ -130,6 +130,12 @@ FLOW = Section({
     "coupling": Choice(("fe", "pd"), default="fe",
                        doc="coupling matrix of the momentum row (paper Remark 1): fe, the Q "
                            "of the flow row (energy-consistent); pd, the PD term Q^PD"),
+    "preconditioner": Choice(("bjacobi", "mg"), default="bjacobi",
+                             doc="of the flow CG: bjacobi, block Jacobi / ICC(1), fastest on "
+                                 "small grids and one rank; mg, pdflow's geometric multigrid, "
+                                 "whose iterations do not grow with the ranks or a crack's "
+                                 "permeability contrast (-flow_pc_type on the command line "
+                                 "wins)"),
     "boundaries": Section({side: Choice(FLOW_SIDE_KINDS, default="impermeable")
                            for side in SIDES}),
     "drained_pressure": Number(default=0.0, unit="Pa", doc="p on drained sides"),

@@ -14,6 +14,7 @@ import time
 import h5py
 import meshio
 import numpy as np
+import pytest
 
 from conftest import ROOT, mpi_env
 from pdflow.io.fields import read_field
@@ -170,11 +171,16 @@ def test_coupled_column_killed_on_two_ranks_continues_on_one(pdflow, tmp_path):
     assert (np.abs(rows[:, 1:3] - expected[:, 1:3]).max(axis=0) <= 1e-9 * scale).all()
 
 
-def test_saturated_fracture_restarts_bit_for_bit_with_its_flow_matrices(pdflow, tmp_path):
+@pytest.mark.parametrize("preconditioner", ["bjacobi", "mg"])
+def test_saturated_fracture_restarts_bit_for_bit_with_its_flow_matrices(pdflow, tmp_path,
+                                                                       preconditioner):
     """Damage has changed the flow coefficients and matrices (updated every 10 steps) before
     the checkpoint of step 240, and the update of step 240, the first after the restart,
-    reads the crack opening from the solid's halo: all of it must come back exactly."""
-    args = ["forerunning-saturated", "--set", "grid.dx=0.005", "--set", "time.dt=auto",
+    reads the crack opening from the solid's halo: all of it must come back exactly, and
+    so must what the solver reads out of the rebuilt matrix (stencil weights, and the
+    multigrid's coarse operators)."""
+    args = ["forerunning-saturated", "--set", f"flow.preconditioner={preconditioner}",
+            "--set", "grid.dx=0.005", "--set", "time.dt=auto",
             "--set", "time.t_end=1e-4", "--set", "output.times=[5e-5,1e-4]",
             "--set", "output.damage_map_times=[]", "--set", "output.pressure_map_times=[]",
             "--set", "output.checkpoint_every=240"]

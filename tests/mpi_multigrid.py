@@ -4,8 +4,10 @@
 
 For grids of odd and even sizes, a thin column and both rank layouts, builds the hierarchy
 and checks that each level's interpolation reproduces a bilinear field exactly (the coarse
-nodes sit on fine nodes, so bilinear interpolation is exact for a + b x + c y + d x y).
-Writes the level sizes and the largest interpolation error of each case to OUT.json.
+nodes sit on fine nodes, so bilinear interpolation is exact for a + b x + c y + d x y), and
+that the stencil of each Galerkin coarse operator of a heterogeneous flow system applies it
+as the AIJ matrix does (P^T A P must stay within the 3 x 3 pattern the stencil reads).
+Writes the level sizes and the largest errors of each case to OUT.json.
 """
 
 import json
@@ -14,7 +16,10 @@ import sys
 import numpy as np
 from petsc4py import PETSc
 
-from pdflow.flow.multigrid import hierarchy
+from mpi_flow_diffusion import create_dmdas  # noqa: E402
+from pdflow.flow.assembly import FlowMatrices, owned_element_ranges, side_nodes  # noqa: E402
+from pdflow.flow.multigrid import FlowMultigrid, hierarchy  # noqa: E402
+from pdflow.flow.theta import ThetaStep  # noqa: E402
 
 CASES = {"37x23": (37, 23), "36x24": (36, 24), "column 3x70": (3, 70), "17x17": (17, 17)}
 
@@ -45,7 +50,40 @@ def check(sizes, proc_sizes):
         result.axpy(-1.0, fine)
         errors.append(result.norm(PETSc.NormType.INFINITY) / fine.norm(PETSc.NormType.INFINITY))
     return {"levels": [list(level.getSizes()) for level in levels],
-            "max_error": max(errors) if errors else 0.0}
+            "max_error": max(errors) if errors else 0.0,
+            "coarse_stencil_error": coarse_stencil_error(sizes, proc_sizes)}
+
+
+def coarse_stencil_error(sizes, proc_sizes, dx=0.01):
+    """Largest relative difference of stencil and AIJ products over the coarse levels, or
+    None where the layout leaves a rank fewer nodes than the solid's ghost width (2)."""
+    if any(n // p < 2 for n, p in zip(sizes, proc_sizes)):
+        return None
+    da_p, da_u = create_dmdas(*sizes, proc_sizes=proc_sizes)
+    (i0, i1), (j0, j1) = owned_element_ranges(da_p)
+    ie, je = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
+    flow = FlowMatrices(da_p, da_u, dx, 1e-9 * (1.0 + 0.5 * np.sin(ie + 2.0 * je)),
+                        1e-10 * (1.0 + 0.9 * np.cos(3.0 * ie - je)), 1.0,
+                        mirror={"left": (-1.0, 1.0)})
+    step = ThetaStep(flow, 0.05, 0.5, dirichlet_rows=side_nodes(da_p, "right"))
+    multigrid = FlowMultigrid(da_p)
+    multigrid.update(step.A)
+    worst = 0.0
+    for stencil, coarse in zip(multigrid.stencils, multigrid.coarse_operators):
+        if stencil is None:
+            continue
+        x = coarse.createVecRight()
+        x.setRandom()
+        expected, result = coarse.createVecLeft(), coarse.createVecLeft()
+        coarse.mult(x, expected)
+        stencil.mult(x, result)
+        result.axpy(-1.0, expected)
+        worst = max(worst, result.norm(PETSc.NormType.INFINITY) /
+                    expected.norm(PETSc.NormType.INFINITY))
+    multigrid.destroy()
+    step.destroy()
+    flow.destroy()
+    return worst
 
 
 def main(out):

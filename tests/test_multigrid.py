@@ -36,9 +36,14 @@ def test_interpolation_is_exact_for_bilinear_fields_on_every_layout(tmp_path, n)
     assert report["size"] == n
     assert len(report["results"]) == len(EXPECTED_LEVELS) * (1 if n == 1 else 2)
     for case, result in report["results"].items():
-        print(f"-n {n} {case}: levels {result['levels']}, max error {result['max_error']:.1e}")
+        stencil_error = result["coarse_stencil_error"]
+        print(f"-n {n} {case}: levels {result['levels']}, interpolation error "
+              f"{result['max_error']:.1e}, coarse stencils {stencil_error}")
         assert result["levels"] == EXPECTED_LEVELS[case.split(" ranks")[0]]
         assert result["max_error"] < 1e-14
+        # None only for the 3-node-wide column split across its width
+        assert stencil_error is not None or case.startswith("column 3x70 ranks (")
+        assert stencil_error is None or stencil_error < 1e-13
 
 
 # Two preconditioners stop at different iterates: compared at a tolerance below the

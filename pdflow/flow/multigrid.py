@@ -23,6 +23,8 @@ import numpy as np
 from petsc4py import PETSc
 
 from .assembly import global_indices
+from .operator import StencilOperator
+from .stencil import LIBRARY
 
 # An axis stops coarsening when it would have fewer nodes than MIN_NODES, or a rank would
 # own fewer than MIN_OWNED of them (a DMDA needs at least one a rank).
@@ -157,9 +159,16 @@ class FlowMultigrid:
     multiply; the products are of the assembled matrix A, which ``update`` takes again after
     every rebuild (a fractured scene's coefficients change)."""
 
-    def __init__(self, da):
+    def __init__(self, da, stencils=True):
         self.levels, self.interpolations, _ = hierarchy(da)
         self.coarse_operators = [None] * (len(self.levels) - 1)
+        # The coarse levels above the coarsest smooth with the stencil of their operator
+        # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled; the coarsest
+        # is factored and needs only the AIJ matrix.
+        use = stencils and LIBRARY is not None
+        self.stencils = [StencilOperator(level) if use and l > 0 else None
+                         for l, level in enumerate(self.levels[:-1])]
+        self.pc = None
 
     def configure(self, pc, prefix="flow_"):
         """Make ``pc`` this multigrid (before its setFromOptions)."""
@@ -175,19 +184,28 @@ class FlowMultigrid:
 
     def update(self, A):
         """Coarse operators P_l^T A_l P_l from the finest assembled A down (reusing their
-        storage after the first call), set on each coarse level's smoother."""
+        storage after the first call) and their stencils, set on each coarse level's
+        smoother once ``configure`` has given the PC."""
         fine = A
         for level in range(len(self.levels) - 2, -1, -1):
             P = self.interpolations[level]
             self.coarse_operators[level] = fine.PtAP(P, result=self.coarse_operators[level])
             fine = self.coarse_operators[level]
-            self.pc.getMGSmoother(level).setOperators(fine, fine)
+            stencil = self.stencils[level]
+            if stencil is not None:
+                stencil.read(fine)
+            if self.pc is not None:
+                operator = fine if stencil is None else stencil.as_matrix(fine)
+                self.pc.getMGSmoother(level).setOperators(operator, fine)
 
     def sizes(self):
         """Node counts of the levels, finest first, as 'NXxNY' strings."""
         return ["x".join(map(str, da.getSizes())) for da in self.levels[::-1]]
 
     def destroy(self):
+        for stencil in self.stencils:
+            if stencil is not None:
+                stencil.destroy()
         for obj in self.levels[:-1] + self.interpolations + self.coarse_operators:
             if obj is not None:
                 obj.destroy()

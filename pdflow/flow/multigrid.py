@@ -148,6 +148,14 @@ def hierarchy(da, max_levels=None):
 # 0.6 / 0.7 / 0.8 / 0.9: 4.45 / 3.95 / 3.85 / 3.75, 0.259 / 0.244 / 0.245 / 0.243 s;
 # Chebyshev(2)/Jacobi 3.0, 0.324 s; Chebyshev(1) 4.5; one SOR sweep 4.2 (SOR is local to a
 # rank: 2.05 on one), 0.398 s; block Jacobi/ICC(1) 16.0, 0.385 s.
+# A coarse level's stencil shell costs a Python call and a halo exchange a product (tens of
+# microseconds) and saves about 7 ns a node against the AIJ product: below this many nodes
+# a rank the AIJ matrix is faster. Measured, -n 2, runs interleaved: the 1e6-point benchmark
+# (shells on its levels of 2.5e5, 6.3e4 and 1.6e4 nodes) 0.135-0.138 s of flow solve a step
+# against 0.150-0.152 without; the injection case's first 1000 steps (levels of 8e3 nodes a
+# rank and fewer) 18.5-20.9 s with shells on every level against 15.9-17.3 s at this bound.
+STENCIL_MIN_NODES = 10000
+
 MG_DEFAULTS = {"mg_levels_ksp_type": "richardson", "mg_levels_pc_type": "jacobi",
                "mg_levels_ksp_richardson_scale": 0.8, "mg_levels_ksp_max_it": 1}
 
@@ -163,12 +171,19 @@ class FlowMultigrid:
         self.levels, self.interpolations, _ = hierarchy(da)
         self.coarse_operators = [None] * (len(self.levels) - 1)
         # The coarse levels above the coarsest smooth with the stencil of their operator
-        # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled; the coarsest
-        # is factored and needs only the AIJ matrix.
+        # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled and large
+        # enough to pay for the shell's Python call; the coarsest is factored and needs only
+        # the AIJ matrix.
         use = stencils and LIBRARY is not None
-        self.stencils = [StencilOperator(level) if use and l > 0 else None
-                         for l, level in enumerate(self.levels[:-1])]
+        self.stencils = [StencilOperator(level) if use and l > 0 and self._large(level)
+                         else None for l, level in enumerate(self.levels[:-1])]
         self.pc = None
+
+    @staticmethod
+    def _large(da):
+        """Whether a level has STENCIL_MIN_NODES nodes a rank on average (the same answer
+        on every rank: the levels' operators must be of one kind everywhere)."""
+        return np.prod(da.getSizes()) >= STENCIL_MIN_NODES * da.getComm().getSize()
 
     def configure(self, pc, prefix="flow_"):
         """Make ``pc`` this multigrid (before its setFromOptions)."""

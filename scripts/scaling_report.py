@@ -110,14 +110,13 @@ def weak_model(cost_per_point, points_per_rank, ghost, latency, bandwidth, ranks
 def coupled_weak_model(pd_cost, flow_cost, iterations, points_per_rank, ghost, latency,
                        bandwidth, ranks, flop_rate=1e9):
     """Projected coupled (multigrid) step and its weak-scaling efficiency (see the module
-    docstring)."""
+    docstring): the PD step of ``weak_model`` plus the flow solve."""
     n = math.sqrt(points_per_rank)
+    pd_model = weak_model(pd_cost, points_per_rank, ghost, latency, bandwidth, ranks)
     out = []
-    for p in ranks:
-        pd = pd_cost * points_per_rank
+    for p, pd, _ in pd_model:
         flow = flow_cost * points_per_rank
         if p > 1:
-            pd += halo_time(points_per_rank, ghost, latency, bandwidth) + math.log2(p) * latency
             per_cycle, side = 2 * math.log2(p) * latency, n
             while side >= 2:
                 per_cycle += 4 * (8 * latency + 8.0 * 4 * side / bandwidth)
@@ -129,12 +128,22 @@ def coupled_weak_model(pd_cost, flow_cost, iterations, points_per_rank, ghost, l
     return out
 
 
+def one_rank_run(rows, case):
+    """The 1-rank strong-scaling row of a case ("pd", "coupled-mg": bench_scaling's labels,
+    or the job scripts' with the "scaling-" prefix), or None."""
+    found = [r for r in rows if r["ranks"] == 1 and r["scene"] in (case, "scaling-" + case)]
+    return found[0] if found else None
+
+
+def model_table(model):
+    """Markdown lines of a weak-scaling model's (ranks, time, efficiency) rows."""
+    return (["| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"] +
+            [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model] + [""])
+
+
 def coupled_model_text(rows, args, ranks):
     """The coupled weak-scaling model's lines, or [] without 1-rank PD and coupled-mg runs."""
-    def single(suffix):
-        found = [r for r in rows if r["ranks"] == 1 and r["scene"] in (suffix, "scaling-" + suffix)]
-        return found[0] if found else None
-    pd, mg = single("pd"), single("coupled-mg")
+    pd, mg = one_rank_run(rows, "pd"), one_rank_run(rows, "coupled-mg")
     if pd is None or mg is None or not mg.get("cg_iterations_per_step"):
         return []
     pd_cost = pd["wall_per_step_s"] / pd["points"]
@@ -142,12 +151,11 @@ def coupled_model_text(rows, args, ranks):
     iterations = mg["cg_iterations_per_step"]
     model = coupled_weak_model(pd_cost, flow_cost, iterations, mg["points"], args.ghost,
                                args.latency, args.bandwidth, ranks)
-    lines = ["## Weak scaling of the coupled step with the flow multigrid (model)", "",
-             f"PD cost c = {pd_cost:.3e} s and flow cost c_f = {flow_cost:.3e} s a point and "
-             f"step, {iterations:.2f} CG iterations a step (measured, 1 rank, {mg['points']} "
-             "points); network as above; coarse solve at 1 GFlop/s (assumed)", "",
-             "| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"]
-    return lines + [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model] + [""]
+    return ["## Weak scaling of the coupled step with the flow multigrid (model)", "",
+            f"PD cost c = {pd_cost:.3e} s and flow cost c_f = {flow_cost:.3e} s a point and "
+            f"step, {iterations:.2f} CG iterations a step (measured, 1 rank, {mg['points']} "
+            "points); network as above; coarse solve at 1 GFlop/s (assumed)", ""] + \
+        model_table(model)
 
 
 def main():
@@ -168,19 +176,16 @@ def main():
     weak = weak_table(rows)
     if weak:
         text += ["## Weak scaling (measured)", "", weak, ""]
-    single = [r for r in rows if r["ranks"] == 1 and r["scene"] in ("pd", "scaling-pd")]
-    if single:
-        base = single[0]
+    base = one_rank_run(rows, "pd")
+    if base is not None:
         cost = base["wall_per_step_s"] / base["points"]
         ranks = [2 ** k for k in range(0, int(math.log2(args.project)) + 1)]
         model = weak_model(cost, base["points"], args.ghost, args.latency, args.bandwidth, ranks)
         text += ["## Weak scaling (model)", "",
                  f"cost per point and step c = {cost:.3e} s (measured, 1 rank, "
                  f"{base['points']} points); latency {args.latency:g} s, bandwidth "
-                 f"{args.bandwidth:g} B/s, ghost width {args.ghost} (assumed)", "",
-                 "| ranks | s/step (model) | efficiency (model) |", "|---|---|---|"]
-        text += [f"| {p} | {t:.4g} | {e:.3f} |" for p, t, e in model] + [""]
-        text += coupled_model_text(rows, args, ranks)
+                 f"{args.bandwidth:g} B/s, ghost width {args.ghost} (assumed)", ""]
+        text += model_table(model) + coupled_model_text(rows, args, ranks)
     report = "\n".join(text) + "\n"
     print(report)
     with open(os.path.join(out, "scaling.md"), "w") as f:

@@ -3,11 +3,11 @@
 PETSc's DMDA coarsening needs (n - 1) divisible by 2 on every level; pdflow's grids (cell
 centres of a width / dx grid) rarely are. Here a coarse level keeps every other node of the
 finer one, and the last node too when n - 1 is odd (its last coarse cell is then one fine
-cell wide), so every fine node lies on a coarse node or half-way between two:
-interpolation is bilinear with weights 1 and 1/2, the tensor product of the 1D rule. Coarse
-operators are Galerkin products P^T A P (PCMG ``galerkin``), so the boundary conditions,
-the mirror elements and the fractured elements' coefficients reach every level without a
-rediscretisation.
+cell wide), so every fine node lies on a coarse node or between two: interpolation is
+bilinear, weighted by position, the tensor product of the 1D rule. Coarse operators are the
+Galerkin products P^T A P of the assembled matrix, computed here (``FlowMultigrid.update``),
+so the boundary conditions, the mirror elements and the fractured elements' coefficients
+reach every level without a rediscretisation.
 
 Each coarse level is a DMDA whose ownership follows the fine one (a rank owns the coarse
 nodes lying on its fine nodes), so interpolation couples a rank only to the first coarse
@@ -15,8 +15,8 @@ node of its neighbour, which is in the coarse DMDA's ghost layer.
 
 Why multigrid here: the block-Jacobi/ICC preconditioner cuts the flow coupling at rank
 boundaries, and its CG iteration count grows with the number of ranks (6.5 -> 16 from 1 to 2
-ranks on the 1e6-point benchmark). With Jacobi-preconditioned Chebyshev smoothers every
-level's operation is independent of the partition, and so is the iteration count.
+ranks on the 1e6-point benchmark). With damped point-Jacobi smoothing every level's
+operation is independent of the partition, and so is the iteration count.
 """
 
 import numpy as np
@@ -63,27 +63,29 @@ def interpolation_1d(positions, points):
 
 
 def coarse_axes(da):
-    """Fine indices of the coarse nodes along x and y. An axis is coarsened if it keeps at
-    least MIN_NODES nodes and every rank at least MIN_OWNED of them; otherwise it keeps
-    all its nodes (semi-coarsening: a thin column coarsens along its length only). None if
-    neither axis can be coarsened."""
-    axes, coarsened = [], False
-    for n, ranges in zip(da.getSizes(), da.getOwnershipRanges()):
+    """(fine indices of the coarse nodes along x and y, per-rank coarse node counts along
+    each), or None if neither axis can be coarsened. An axis is coarsened if it keeps at
+    least MIN_NODES nodes and every rank at least MIN_OWNED of them; otherwise it keeps all
+    its nodes (semi-coarsening: a thin column coarsens along its length only)."""
+    axes, ranges, coarsened = [], [], False
+    for n, owned in zip(da.getSizes(), da.getOwnershipRanges()):
         points = coarse_points(n)
-        if points.size >= MIN_NODES and min(coarse_ranges(ranges, points)) >= MIN_OWNED:
-            axes.append(points)
+        counts = coarse_ranges(owned, points)
+        if points.size >= MIN_NODES and min(counts) >= MIN_OWNED:
             coarsened = True
         else:
-            axes.append(np.arange(n))
-    return axes if coarsened else None
+            points, counts = np.arange(n), [int(c) for c in owned]
+        axes.append(points)
+        ranges.append(counts)
+    return (axes, ranges) if coarsened else None
 
 
 def coarsen(da):
     """(coarse DMDA of ``da`` with ownership following it, its coarse axes), or None."""
-    axes = coarse_axes(da)
-    if axes is None:
+    found = coarse_axes(da)
+    if found is None:
         return None
-    ranges = [coarse_ranges(r, p) for r, p in zip(da.getOwnershipRanges(), axes)]
+    axes, ranges = found
     coarse = PETSc.DMDA().create(dim=2, sizes=(axes[0].size, axes[1].size), dof=1,
                                  stencil_width=1, stencil_type="box",
                                  ownership_ranges=ranges, comm=da.getComm())
@@ -123,12 +125,12 @@ def interpolation(fine, coarse, axes, positions):
     return mat
 
 
-def hierarchy(da, max_levels=None):
+def hierarchy(da):
     """(DMDAs from coarsest to finest, interpolations P_l from level l - 1 to l, node
     positions along x and y of each level in fine-grid cells, coarsest first)."""
     levels, operators = [da], []
     positions = [[np.arange(n, dtype=float) for n in da.getSizes()]]
-    while max_levels is None or len(levels) < max_levels:
+    while True:
         step = coarsen(levels[-1])
         if step is None:
             break
@@ -148,6 +150,9 @@ def hierarchy(da, max_levels=None):
 # 0.6 / 0.7 / 0.8 / 0.9: 4.45 / 3.95 / 3.85 / 3.75, 0.259 / 0.244 / 0.245 / 0.243 s;
 # Chebyshev(2)/Jacobi 3.0, 0.324 s; Chebyshev(1) 4.5; one SOR sweep 4.2 (SOR is local to a
 # rank: 2.05 on one), 0.398 s; block Jacobi/ICC(1) 16.0, 0.385 s.
+MG_DEFAULTS = {"mg_levels_ksp_type": "richardson", "mg_levels_pc_type": "jacobi",
+               "mg_levels_ksp_richardson_scale": 0.8, "mg_levels_ksp_max_it": 1}
+
 # A coarse level's stencil shell costs a Python call and a halo exchange a product (tens of
 # microseconds) and saves about 7 ns a node against the AIJ product: below this many nodes
 # a rank the AIJ matrix is faster. Measured, -n 2, runs interleaved: the 1e6-point benchmark
@@ -155,9 +160,6 @@ def hierarchy(da, max_levels=None):
 # against 0.150-0.152 without; the injection case's first 1000 steps (levels of 8e3 nodes a
 # rank and fewer) 18.5-20.9 s with shells on every level against 15.9-17.3 s at this bound.
 STENCIL_MIN_NODES = 10000
-
-MG_DEFAULTS = {"mg_levels_ksp_type": "richardson", "mg_levels_pc_type": "jacobi",
-               "mg_levels_ksp_richardson_scale": 0.8, "mg_levels_ksp_max_it": 1}
 
 
 class FlowMultigrid:
@@ -167,15 +169,15 @@ class FlowMultigrid:
     multiply; the products are of the assembled matrix A, which ``update`` takes again after
     every rebuild (a fractured scene's coefficients change)."""
 
-    def __init__(self, da, stencils=True):
+    def __init__(self, da):
         self.levels, self.interpolations, _ = hierarchy(da)
         self.coarse_operators = [None] * (len(self.levels) - 1)
         # The coarse levels above the coarsest smooth with the stencil of their operator
         # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled and large
         # enough to pay for the shell's Python call; the coarsest is factored and needs only
         # the AIJ matrix.
-        use = stencils and LIBRARY is not None
-        self.stencils = [StencilOperator(level) if use and l > 0 and self._large(level)
+        self.stencils = [StencilOperator(level)
+                         if LIBRARY is not None and l > 0 and self._large(level)
                          else None for l, level in enumerate(self.levels[:-1])]
         self.pc = None
 
@@ -210,7 +212,7 @@ class FlowMultigrid:
             if stencil is not None:
                 stencil.read(fine)
             if self.pc is not None:
-                operator = fine if stencil is None else stencil.as_matrix(fine)
+                operator = fine if stencil is None else stencil.as_matrix()
                 self.pc.getMGSmoother(level).setOperators(operator, fine)
 
     def sizes(self):

@@ -38,8 +38,8 @@ if LIBRARY is not None:
 class StencilOperator:
     """y = A x from the stencil weights of an assembled symmetric Q1-pattern matrix A on the
     nodes of ``da`` (dof 1). ``read(A)`` takes the weights (again after A changes);
-    ``mult(x, y)`` for global vectors of da's layout. As a petsc4py Python matrix context:
-    ``as_matrix()``."""
+    ``mult(x, y)`` for global vectors of da's layout; ``as_matrix()`` the same as a PETSc
+    (Python shell) matrix."""
 
     def __init__(self, da, use_compiled=True, share=None):
         self.da = da
@@ -133,11 +133,12 @@ class StencilOperator:
 
     # ---- as a PETSc matrix ---------------------------------------------------------------
 
-    def as_matrix(self, like):
-        """A PETSc Python (shell) matrix of ``like``'s sizes whose MatMult is this stencil."""
+    def as_matrix(self):
+        """A PETSc Python (shell) matrix on da's layout whose MatMult is this stencil."""
         if self._mat is None:
-            self._mat = PETSc.Mat().createPython(like.getSizes(), context=_Shell(self),
-                                                 comm=like.getComm())
+            local, total = int(np.prod(self.owned_shape)), int(np.prod(self.da.getSizes()))
+            self._mat = PETSc.Mat().createPython(((local, total), (local, total)),
+                                                 context=_Shell(self), comm=self.da.getComm())
             self._mat.setOption(PETSc.Mat.Option.SYMMETRIC, True)
             self._mat.setUp()
         return self._mat

@@ -204,14 +204,14 @@ class ThetaStep:
         """Under multigrid with the stencil and frozen coefficients the coarse operators are
         built and the smoother needs only a diagonal: the assembled A goes as well, and the
         solver holds no AIJ matrix of the finest grid."""
-        shell = self.stencil.as_matrix(self.A)
+        shell = self.stencil.as_matrix()
         self.ksp.setOperators(shell, shell)
         self.A.destroy()
         self.A = None
 
     def operator(self):
         """The system matrix as the solver applies it: the stencil shell or A."""
-        return self.A if self.stencil is None else self.stencil.as_matrix(self.A)
+        return self.A if self.stencil is None else self.stencil.as_matrix()
 
     def step(self, p, q=None, u_now=None, u_prev=None):
         """Overwrite p = p^n with p^{n+1} (its prescribed nodes are set to g first); q: nodal

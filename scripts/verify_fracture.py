@@ -132,6 +132,7 @@ def plot_kgd(path, runs):
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize="x-small")
+    axes[1].set_yscale("log")       # the paper model's openings are centimetres, the exact tens of um
     axes[2].set_ylim(0.0, 3.0 * exact[-1]["p0"])
     fig.suptitle("kgd: pdflow against the viscosity-dominated KGD solution")
     fig.tight_layout()
@@ -143,17 +144,19 @@ def plot_error_vs_time(path, rows):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(9, 4.5))
     series = {}
     for r in rows:
-        series.setdefault(f"{r['scene']}: {r['quantity']}", []).append(r)
-    for label, points in series.items():
+        if "(paper)" not in r["scene"]:     # the paper model does not converge to the exact one
+            series.setdefault(f"{r['scene']}: {r['quantity']}", []).append(r)
+    colours = plt.get_cmap("tab10").colors
+    for k, (label, points) in enumerate(series.items()):
         points = sorted(points, key=lambda r: r["wall_time"])
         ax.loglog([r["wall_time"] for r in points], [abs(r["error"]) for r in points],
-                  marker="o", label=label)
-    ax.set_xlabel("wall time [s]")
+                  marker="osd^v<>"[k % 7], color=colours[k % len(colours)], label=label)
+    ax.set_xlabel("wall time [s] (2 ranks)")
     ax.set_ylabel("|relative error|")
-    ax.legend(fontsize="x-small")
+    ax.legend(fontsize="x-small", loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -35,10 +35,11 @@ def plane_strain_modulus(scene):
 
 
 def row(run, scene, quantity, exact_value, value, model=None):
+    """One table row; the wall time is the run's own clock, so a reread run reports the same."""
     name = scene["name"] + (f" ({model})" if model else "")
     return {"scene": name, "quantity": quantity, "exact": float(exact_value),
             "pdflow": float(value), "error": float(value / exact_value - 1.0),
-            "dx": scene["grid"]["dx"], "wall_time": run.wall}
+            "dx": scene["grid"]["dx"], "wall_time": run.summary()["wall_time"]}
 
 
 def initial_half_length(scene):

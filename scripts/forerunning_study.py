@@ -72,8 +72,8 @@ VARIANTS = {
                         "flow.min_pressure=-1e5"],
                        ["flow.initial_pressure=1e7", "flow.drained_pressure=1e7",
                         "flow.min_pressure=-1e5"]),
-    "update every step": ("the injection's flow properties follow damage every step instead "
-                          "of every 10", None, None, ["fracture.flow_update_every=1"]),
+    "update every 10": ("the injection's flow properties follow damage every 10 steps "
+                        "instead of every step", None, None, ["fracture.flow_update_every=10"]),
 }
 COLUMNS = ("variant", "case", "status", "crack_0.3ms", "crack_0.6ms", "crack_1ms",
            "front_0.3ms", "front_0.6ms", "front_1ms", "events", "edge_damage",

@@ -3,9 +3,9 @@ description: >-
   Case 1 of the paper (section 6): dry specimen with a central crack opened by 15 MPa on its
   faces near the centre; crack growth along the centreline with forerunning.
 units: SI
-# Right half of the specimen (symmetry at x = 0). W x H = 2.0 x 0.4 m, 2 a0 = 0.1 m and the
+# Right half of the specimen (symmetry at x = 0). W x H = 4.0 x 0.4 m, 2 a0 = 0.1 m and the
 # loaded length are reconstructions (paper-notes rows 1-3); the crack runs on y = H/2 only.
-domain: {width: 1.0, height: 0.4}           # m (half of W = 2.0 m)
+domain: {width: 2.0, height: 0.4}           # m (half of W = 4 m: a tip at c_R stays inside to 1 ms)
 grid: {dx: 0.0025, m_r: 2.0}                # delta = 5 mm (stated)
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0}   # Table 2
 boundaries: {left: symmetry, right: free, bottom: clamped, top: clamped}   # outer: reconstruction

@@ -3,9 +3,9 @@ description: >-
   Case 3 of the paper (section 6): saturated specimen with fluid injected at the crack centre
   at a constant 1 m^3/s (per unit thickness; half of it in the half model).
 units: SI
-# Right half of the specimen (symmetry at x = 0). W x H = 2.0 x 0.4 m, 2 a0 = 0.1 m and the
+# Right half of the specimen (symmetry at x = 0). W x H = 4.0 x 0.4 m, 2 a0 = 0.1 m and the
 # loaded length are reconstructions (paper-notes rows 1-3); the crack runs on y = H/2 only.
-domain: {width: 1.0, height: 0.4}           # m (half of W = 2.0 m)
+domain: {width: 2.0, height: 0.4}           # m (half of W = 4 m: a tip at c_R stays inside to 1 ms)
 grid: {dx: 0.0025, m_r: 2.0}                # delta = 5 mm (stated)
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0}   # Table 2
 boundaries: {left: symmetry, right: free, bottom: clamped, top: clamped}   # outer: reconstruction
@@ -29,7 +29,7 @@ fracture:
   critical_stretch: consistent              # 1.567e-4; the printed formula gives 1.668e-4
   crack_path: {y: 0.2}                      # bonds break only across the centreline (stated)
   initial_crack: {y: 0.2, from: -0.05, to: 0.05}   # full crack [-a0, a0], a0 = 50 mm
-  flow_update_every: 10                     # 1e-6 s: the tip moves < dx between updates
+  flow_update_every: 1                      # the damage front outruns c_R: update every step
 time: {dt: 1.0e-7, t_end: 1.0e-3}           # s (stated)
 output:
   times: [1.54e-4, 2.3e-4, 2.4e-4, 2.5e-4, 2.6e-4, 3.38e-4, 5.51e-4, 7.23e-4, 1.0e-3]

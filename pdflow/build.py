@@ -30,6 +30,7 @@ from pdflow.observers.consolidation import ConsolidationError
 from pdflow.observers.crack import Crack
 from pdflow.observers.crack_opening import CrackOpening, crack_rows
 from pdflow.observers.family_coverage import FamilyCoverage
+from pdflow.observers.event_maps import EventMaps
 from pdflow.observers.field_maps import FieldMaps
 from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_volume import FluidVolume
@@ -234,6 +235,8 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
                       TIP_SPEED_WINDOW * scene["time"]["t_end"],
                       rayleigh_speed(solid.material.E, solid.material.nu, solid.material.rho))
         found.append(crack)
+        if frac["propagate"]:
+            found.append(EventMaps(comm, grid, crack, crack_line(frac)))
         maps = {name: out[f"{name}_map_times"] for name in ("damage", "pressure")
                 if name in fields_written(scene)}
         if maps:

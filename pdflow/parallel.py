@@ -58,6 +58,11 @@ def gathered(comm, value):
     return comm.allgather(value)
 
 
+def on_root_gathered(comm, value):
+    """Every rank's value, in rank order, on rank 0 (None elsewhere)."""
+    return comm.gather(value, root=0)
+
+
 def from_rank(comm, value, root):
     """``value`` as rank ``root`` has it, on every rank."""
     return comm.bcast(value, root=root)

@@ -1,0 +1,88 @@
+"""Damage maps at the forerunning events: the damage field when a zone detached from the main
+crack is first seen (the crack observer's record), in a window around the tip and the zone,
+with both marked, on the banded damage scale of the output maps (damage_event_maps.png; the
+fields and the events' record in damage_event_maps.npz). Output times fixed in
+advance rarely catch an event; this map is taken at the history step that detects it.
+
+The field is gathered to rank 0 at an event's step only; the most forerunning-like events
+(the farthest ahead of the tip) are kept, at most ``KEEP``, so memory stays bounded. Maps are
+not part of a checkpoint: after a restart they show the events found since."""
+
+import os
+
+import numpy as np
+
+from pdflow import parallel
+from pdflow.analysis import fracture_plots
+from pdflow.observers.base import Observer
+
+#: the most events drawn
+KEEP = 6
+#: the window's width, and how much of it lies behind the main tip
+WINDOW, BEHIND = 0.8, 0.2
+
+
+class EventMaps(Observer):
+    """``crack``: the run's crack observer (sampled before this one), whose tracker detects
+    the events; ``line_y``: the crack line."""
+
+    name = "event_maps"
+
+    def __init__(self, comm, grid, crack, line_y):
+        self.comm, self.grid, self.crack, self.line_y = comm, grid, crack, line_y
+        self.x = (np.arange(grid.nx) + 0.5) * grid.dx
+        self.y = (np.arange(grid.ny) + 0.5) * grid.dx
+        self.seen = None
+        self.kept = []          # (distance ahead, time, event, damage field), rank 0
+
+    def sample(self, snapshot):
+        events = self.crack.tracker.events()
+        if self.seen is None:
+            self.seen = len(events)      # events before this run's first sample (a restart)
+        new = events[self.seen:]
+        self.seen = len(events)
+        if new:
+            field = self.gathered(snapshot.field("damage"))
+            if parallel.on_root(self.comm):
+                for event in new:
+                    self.keep(event, field)
+        return []
+
+    def gathered(self, owned):
+        """The whole field on rank 0 (None elsewhere)."""
+        blocks = parallel.on_root_gathered(self.comm, (self.grid.ownership, owned))
+        if blocks is None:
+            return None
+        field = np.empty((self.grid.ny, self.grid.nx))
+        for (xs, xe, ys, ye), block in blocks:
+            field[ys:ye, xs:xe] = block
+        return field
+
+    def keep(self, event, field):
+        self.kept.append((event["distance_ahead"], event["time"], event, field))
+        self.kept.sort(key=lambda k: (-k[0], k[1]))
+        del self.kept[KEEP:]
+
+    def window(self, event):
+        """Behind the tip by a fifth of the window, or further back to show a far zone."""
+        size = self.grid.nx * self.grid.dx
+        width = min(WINDOW, size)
+        start = min(event["tip"] - BEHIND * width, event["zone_end"] + 0.05 * width - width)
+        start = min(max(start, 0.0), size - width)
+        return start, start + width
+
+    def plot(self, outdir, history):
+        if not self.kept:
+            return
+        chosen = sorted(self.kept, key=lambda k: k[1])
+        np.savez_compressed(os.path.join(outdir, "damage_event_maps.npz"),
+                            x=self.x, y=self.y, damage=np.array([k[3] for k in chosen]),
+                            **{key: np.array([k[2][key] for k in chosen])
+                               for key in ("time", "tip", "zone_start", "zone_end")})
+        fracture_plots.plot_field_maps(
+            os.path.join(outdir, "damage_event_maps.png"), self.x, self.y,
+            {event["time"]: field for _, _, event, field in chosen}, "damage", "viridis",
+            windows=[self.window(event) for _, _, event, _ in chosen],
+            marks=[{"tip": event["tip"], "zones": [(event["zone_start"], event["zone_end"])],
+                    "y": self.line_y} for _, _, event, _ in chosen],
+            norm=fracture_plots.damage_norm())

@@ -8,7 +8,8 @@ pressure maps), then draws crack length against time for the three with the fore
 instants marked (the paper's Fig. 6.6) and prints one line per case: wall time, crack
 length at t_end, the forerunning events, and when the damage front passed points of the
 crack line against the P wave, a tip at the Rayleigh speed and pore-pressure diffusion
-(pdflow.analysis.fronts). ``--set`` overrides go to every case, e.g.
+(pdflow.analysis.fronts). A case that finished in OUTDIR is read again, not repeated.
+``--set`` overrides go to every case, e.g.
 ``--set grid.dx=0.005 --set time.dt=auto`` for a quick coarse run.
 
     python scripts/forerunning.py [-o pdflow-out/forerunning] [--ranks 2] [--set k=v ...]
@@ -18,7 +19,6 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 
 import numpy as np
@@ -30,12 +30,14 @@ CASES = [("forerunning-dry", "case 1: dry, crack-face pressure"),
 
 
 def run_case(scene, outdir, ranks, overrides):
-    command = ["mpirun", "--oversubscribe", "-n", str(ranks), sys.executable, "-m", "pdflow",
-               "run", scene, "-o", outdir]
-    for text in overrides:
-        command += ["--set", text]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
+    """(summary, times, crack lengths, damage fronts) of one case; a finished run of the same
+    scene in ``outdir`` is read again, not repeated."""
+    from pdflow.scene import load_scene
+    from pdflow.verification.runs import finished_run, run_pdflow
+    if finished_run(outdir, load_scene(scene, overrides)) is None:
+        run = run_pdflow(outdir, scene, overrides, timeout=24 * 3600, ranks=ranks)
+        if run.returncode != 0:
+            raise RuntimeError(f"{run.command}: {run.exit_text()}")
     with open(os.path.join(outdir, "summary.json")) as f:
         summary = json.load(f)
     with open(os.path.join(outdir, "history.csv")) as f:

@@ -60,6 +60,9 @@ class FieldMaps(Observer):
             nearest = sorted({int(np.argmin(np.abs(np.subtract(output_times, t))))
                               for t in (times or output_times)})
             maps = {output_times[k]: read_field(h5, name, k) for k in nearest}
+            if name == "pressure":      # a diverging scale centred on 0: suction reads blue
+                largest = max(float(np.abs(field).max()) for field in maps.values())
+                limits = (-largest, largest)
             framing = [self.window_and_marks(t) for t in maps]
             fracture_plots.plot_field_maps(
                 os.path.join(outdir, f"{name}_maps.png"), self.x, self.y, maps, label, cmap,

@@ -42,3 +42,17 @@ def test_event_maps_hold_the_whole_field_at_each_event_on_1_2_and_3_ranks(tmp_pa
     for label in ("n2", "n3"):
         for key in maps.files:
             np.testing.assert_array_equal(found[label][key], maps[key])
+
+
+def test_events_found_at_one_step_share_a_panel_with_all_their_zones():
+    from pdflow.observers.event_maps import EventMaps
+    maps = EventMaps.__new__(EventMaps)
+    first, second = np.zeros((2, 3)), np.ones((2, 3))
+    event = {"tip": 0.2, "zone_end": 0.0}
+    maps.kept = [(0.1, 2e-4, dict(event, zone_start=0.3, zone_end=0.32), second),
+                 (0.05, 1e-4, dict(event, zone_start=0.25, zone_end=0.26), first),
+                 (0.2, 2e-4, dict(event, zone_start=0.4, zone_end=0.43), second)]
+    panels = maps.panels()
+    assert [t for t, _, _, _ in panels] == [1e-4, 2e-4]
+    assert panels[0][1] is first and panels[1][1] is second
+    assert panels[1][3] == [(0.3, 0.32), (0.4, 0.43)]

@@ -63,13 +63,22 @@ class EventMaps(Observer):
         self.kept.sort(key=lambda k: (-k[0], k[1]))
         del self.kept[KEEP:]
 
-    def window(self, event):
+    def window(self, tip, zone_end):
         """Behind the tip by a fifth of the window, or further back to show a far zone."""
         size = self.grid.nx * self.grid.dx
         width = min(WINDOW, size)
-        start = min(event["tip"] - BEHIND * width, event["zone_end"] + 0.05 * width - width)
+        start = min(tip - BEHIND * width, zone_end + 0.05 * width - width)
         start = min(max(start, 0.0), size - width)
         return start, start + width
+
+    def panels(self):
+        """One panel per event time (events found at one step share it): (time, field, tip,
+        zones), in time order."""
+        by_time = {}
+        for _, t, event, field in self.kept:
+            panel = by_time.setdefault(t, (t, field, event["tip"], []))
+            panel[3].append((event["zone_start"], event["zone_end"]))
+        return [by_time[t] for t in sorted(by_time)]
 
     def plot(self, outdir, history):
         if not self.kept:
@@ -79,10 +88,11 @@ class EventMaps(Observer):
                             x=self.x, y=self.y, damage=np.array([k[3] for k in chosen]),
                             **{key: np.array([k[2][key] for k in chosen])
                                for key in ("time", "tip", "zone_start", "zone_end")})
+        panels = self.panels()
         fracture_plots.plot_field_maps(
             os.path.join(outdir, "damage_event_maps.png"), self.x, self.y,
-            {event["time"]: field for _, _, event, field in chosen}, "damage", "viridis",
-            windows=[self.window(event) for _, _, event, _ in chosen],
-            marks=[{"tip": event["tip"], "zones": [(event["zone_start"], event["zone_end"])],
-                    "y": self.line_y} for _, _, event, _ in chosen],
+            {t: field for t, field, _, _ in panels}, "damage", "viridis",
+            windows=[self.window(tip, max(end for _, end in zones))
+                     for _, _, tip, zones in panels],
+            marks=[{"tip": tip, "zones": zones, "y": self.line_y} for _, _, tip, zones in panels],
             norm=fracture_plots.damage_norm())

@@ -119,7 +119,7 @@ def plot_crack_lengths(path, cases):
     detached zone when it is given; ``marks`` (e.g. the times of the damage maps) are solid
     dots. Artists carry gids '<label>:length', ':front', ':events', ':zones', ':marks'.
     """
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(10, 4.2))
     event_legend = "forerunning event"     # one legend entry for all cases' events
     for k, case in enumerate(cases):
         color = f"C{k}"
@@ -151,7 +151,7 @@ def plot_crack_lengths(path, cases):
     ax.set_ylabel("crack length, damage front (half model) [m]")
     ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))   # off the curves
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

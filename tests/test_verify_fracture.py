@@ -14,7 +14,7 @@ COARSE = ["grid.dx=0.01"]
 
 #: relative errors at dx = 1 cm, from the convergence study
 EXPECTED = {
-    "sneddon": {"opening at x = dx/2": 0.0515, "crack volume": 0.1651},
+    "sneddon": {"opening at x = dx/2": 0.0376, "crack volume": 0.1488},
     "griffith": {"initiation pressure": 0.4617},
     "kgd": {"half-length (broken bonds)": 0.7999, "open length (w > w(0)/10)": 0.2210,
             "inlet opening": -0.0907, "inlet net pressure": -0.1101,

@@ -80,10 +80,11 @@ COLUMNS = ("variant", "case", "status", "crack_0.3ms", "crack_0.6ms", "crack_1ms
            "mean_tip_speed", "max_pressure_ahead", "wall_time")
 
 
-def coarse(dx):
-    return [f"grid.dx={dx}", "time.dt=auto", "output.times=[1e-3]",
-            "output.fields=[displacement,damage,pressure]", "output.damage_map_times=[]",
-            "output.pressure_map_times=[]"]
+def coarse(dx, case):
+    fields = "[displacement,damage]" if case == "dry" else "[displacement,damage,pressure]"
+    return [f"grid.dx={dx}", "time.dt=auto", "output.times=[1e-3]", f"output.fields={fields}",
+            "output.damage_map_times=[]"] + \
+        ([] if case == "dry" else ["output.pressure_map_times=[]"])
 
 
 def at(times, values, t):
@@ -200,7 +201,7 @@ def main():
         for (case, scene_name), extra in zip(CASES, per_case):
             if extra is None:          # the variant does not concern this case
                 continue
-            overrides = coarse(args.dx) + args.set + extra
+            overrides = coarse(args.dx, case) + args.set + extra
             slug = variant.replace(" ", "-")
             run, summary = run_one(outdir / f"{slug}-{case}", scene_name, overrides,
                                    args.ranks)

@@ -11,7 +11,7 @@ further than the dry one under the same load" holds. Writes OUTDIR/study.csv and
 OUTDIR/study.md; runs that finished are read again.
 
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
-        [--dx 0.005] [--only VARIANT ...] [--set k=v ...]
+        [--dx 0.005] [--only VARIANT ...] [--cases dry saturated injection] [--set k=v ...]
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -191,6 +191,8 @@ def main():
     parser.add_argument("--dx", type=float, default=0.005)
     parser.add_argument("--only", nargs="*", default=list(VARIANTS))
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--cases", nargs="*", default=[case for case, _ in CASES],
+                        help="the cases to run (the claim needs dry and saturated)")
     args = parser.parse_args()
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -199,7 +201,7 @@ def main():
         _, *per_case = VARIANTS[variant]
         found = []
         for (case, scene_name), extra in zip(CASES, per_case):
-            if extra is None:          # the variant does not concern this case
+            if extra is None or case not in args.cases:   # not this variant's, or not asked
                 continue
             overrides = coarse(args.dx, case) + args.set + extra
             slug = variant.replace(" ", "-")

@@ -84,9 +84,11 @@ class Run:
         return [line for line in self.stderr.strip().splitlines() if line.strip()]
 
     def error_line(self):
-        """The last line of stderr (the one a refused or stopped run prints), or ''."""
+        """The line a refused or stopped run prints (the last "pdflow:" line: mpirun adds its
+        own after it), else the last line of stderr, or ''."""
         lines = self.stderr_lines()
-        return lines[-1] if lines else ""
+        ours = [line for line in lines if line.startswith("pdflow:")]
+        return (ours or lines or [""])[-1]
 
     def exit_text(self):
         return "exit 0" if self.returncode == 0 else \

@@ -56,3 +56,11 @@ def test_events_found_at_one_step_share_a_panel_with_all_their_zones():
     assert [t for t, _, _, _ in panels] == [1e-4, 2e-4]
     assert panels[0][1] is first and panels[1][1] is second
     assert panels[1][3] == [(0.3, 0.32), (0.4, 0.43)]
+
+
+def test_an_event_window_reaches_a_far_zone_while_keeping_the_tip():
+    from pdflow.observers.field_maps import tip_window
+    assert tip_window(0.5, 2.0) == pytest.approx((0.34, 1.14))          # a fifth behind
+    assert tip_window(0.2, 2.0, reach=0.9) == pytest.approx((0.14, 0.94))   # zone end + 0.04
+    assert tip_window(0.2, 2.0, reach=1.5) == pytest.approx((0.16, 0.96))   # tip 0.04 inside
+    assert tip_window(1.9, 2.0, reach=2.0) == pytest.approx((1.2, 2.0))     # clipped to the body

@@ -15,11 +15,10 @@ import numpy as np
 from pdflow import parallel
 from pdflow.analysis import fracture_plots
 from pdflow.observers.base import Observer
+from pdflow.observers.field_maps import tip_window
 
 #: the most events drawn
 KEEP = 6
-#: the window's width, and how much of it lies behind the main tip
-WINDOW, BEHIND = 0.8, 0.2
 
 
 class EventMaps(Observer):
@@ -63,14 +62,6 @@ class EventMaps(Observer):
         self.kept.sort(key=lambda k: (-k[0], k[1]))
         del self.kept[KEEP:]
 
-    def window(self, tip, zone_end):
-        """Behind the tip by a fifth of the window, or further back to show a far zone."""
-        size = self.grid.nx * self.grid.dx
-        width = min(WINDOW, size)
-        start = min(tip - BEHIND * width, zone_end + 0.05 * width - width)
-        start = min(max(start, 0.0), size - width)
-        return start, start + width
-
     def panels(self):
         """One panel per event time (events found at one step share it): (time, field, tip,
         zones), in time order."""
@@ -92,7 +83,7 @@ class EventMaps(Observer):
         fracture_plots.plot_field_maps(
             os.path.join(outdir, "damage_event_maps.png"), self.x, self.y,
             {t: field for t, field, _, _ in panels}, "damage", "viridis",
-            windows=[self.window(tip, max(end for _, end in zones))
+            windows=[tip_window(tip, self.grid.nx * self.grid.dx, max(end for _, end in zones))
                      for _, _, tip, zones in panels],
             marks=[{"tip": tip, "zones": zones, "y": self.line_y} for _, _, tip, zones in panels],
             norm=fracture_plots.damage_norm())

@@ -19,6 +19,15 @@ MAPS = {"damage": ("damage", "viridis", (0.0, 1.0)),
 WINDOW, BEHIND = 0.8, 0.2
 
 
+def tip_window(tip, size, reach=0.0):
+    """The x range of a map WINDOW wide (at most the body's ``size``): a fifth of it behind the
+    main tip, or less so that it reaches ``reach`` (a far zone's end), the tip still in it."""
+    width = min(WINDOW, size)
+    start = min(max(tip - BEHIND * width, reach + 0.05 * width - width), tip - 0.05 * width)
+    start = min(max(start, 0.0), size - width)
+    return start, start + width
+
+
 def read_times(path):
     """The output times of a fields.h5."""
     import h5py
@@ -47,9 +56,7 @@ class FieldMaps(Observer):
         tip = float(lengths[k]) if lengths.size else 0.0
         zones = [(e["zone_start"], e["zone_end"]) for e in tracker.events()
                  if e["time"] <= t and (e["joined_at"] is None or e["joined_at"] > t)]
-        width = min(WINDOW, self.width)
-        start = min(max(tip - BEHIND * width, 0.0), self.width - width)
-        return (start, start + width), {"tip": tip, "zones": zones, "y": self.line_y}
+        return tip_window(tip, self.width), {"tip": tip, "zones": zones, "y": self.line_y}
 
     def plot(self, outdir, history):
         h5 = os.path.join(outdir, "fields.h5")

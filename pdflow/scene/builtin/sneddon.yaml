@@ -6,8 +6,8 @@ description: >-
   w(x) = 4 p (1 - nu^2) sqrt(a^2 - x^2) / E.
 units: SI
 # Right half (symmetry at x = 0) of a 2 x 2 m body, the crack on y = 1 m. Free outer sides
-# at 20 a: the finite body adds ~2 % to the volume at 10 a and ~0.5 % at 20 a
-# (docs/verification.md), below the discretisation's share at dx = 2.5 mm.
+# at 20 a: there the finite body's share of the error is below the discretisation's at
+# dx = 2.5 mm (the size study in docs/verification.md).
 domain: {width: 1.0, height: 2.0}
 grid: {dx: 0.0025, m_r: 2.0}
 # damping c ~ 2 omega of the body's slowest modes (c_p / (4 x 2 m)): the static answer in a

@@ -28,6 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from pdflow.analysis.fronts import value_at  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
 
@@ -87,11 +88,6 @@ def coarse(dx, case):
         ([] if case == "dry" else ["output.pressure_map_times=[]"])
 
 
-def at(times, values, t):
-    k = np.searchsorted(times, t * (1.0 + 1e-9), side="right") - 1
-    return float(values[k]) if k >= 0 else float("nan")
-
-
 def run_one(out, scene_name, overrides, ranks):
     """(run, summary) of one run, read again when it finished for the same scene."""
     try:
@@ -132,8 +128,8 @@ def measure(variant, case, run, summary):
     results = summary["results"]
     for t in TIMES:
         label = f"{t * 1e3:g}ms"
-        row[f"crack_{label}"] = at(h["time"], h["crack_length"], t)
-        row[f"front_{label}"] = at(h["time"], h["damage_front"], t)
+        row[f"crack_{label}"] = value_at(h["time"], h["crack_length"], t)
+        row[f"front_{label}"] = value_at(h["time"], h["damage_front"], t)
     row.update(events=len(results["forerunning_events"]), edge_damage=len(results["edge_damage"]),
                mean_tip_speed=results["mean_tip_speed"], wall_time=summary["wall_time"],
                max_pressure_ahead=pressure_ahead(run, summary) if case != "dry" else None)

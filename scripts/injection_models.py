@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from pdflow.analysis.fracture_exact import elastic_wave_speeds, rayleigh_speed  # noqa: E402
-from pdflow.analysis.fronts import front_arrivals  # noqa: E402
+from pdflow.analysis.fronts import front_arrivals, value_at  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
 
@@ -49,12 +49,6 @@ def run_model(outdir, scene_name, overrides, ranks):
     if run.returncode != 0:
         raise RuntimeError(f"{run.command}: {run.exit_text()}")
     return run, scene
-
-
-def at(times, values, t):
-    """The value of the last history row at or before t (NaN before the first)."""
-    k = np.searchsorted(times, t * (1.0 + 1e-9), side="right") - 1
-    return float(values[k]) if k >= 0 else float("nan")
 
 
 def speeds(scene):
@@ -85,7 +79,7 @@ def pressure_at_front(run, scene):
     h = run.history()
     found = []
     for k, t in enumerate(times):
-        front = at(h["time"], h["damage_front"], t)
+        front = value_at(h["time"], h["damage_front"], t)
         column = min(int(round(front / dx)), int(scene["domain"]["width"] / dx) - 1)
         found.append({"time": float(t), "front": front,
                       "pressure": float(read_field(path, "pressure", k)[row, column])})
@@ -98,8 +92,8 @@ def summarise(run, scene):
     c_p, c_R, D = speeds(scene)
     strength = scene["material"]["E"] * results["critical_stretch"]["used"]
     return {"wall_time": summary["wall_time"],
-            "crack_length": {f"{t:g}": at(h["time"], h["crack_length"], t) for t in TIMES},
-            "damage_front": {f"{t:g}": at(h["time"], h["damage_front"], t) for t in TIMES},
+            "crack_length": {f"{t:g}": value_at(h["time"], h["crack_length"], t) for t in TIMES},
+            "damage_front": {f"{t:g}": value_at(h["time"], h["damage_front"], t) for t in TIMES},
             "max_trailing_tip_speed": results["tip_speed"]["max_trailing"],
             "mean_tip_speed": results["mean_tip_speed"],
             "rayleigh_speed": c_R, "p_wave_speed": c_p, "diffusivity": D,

@@ -11,6 +11,12 @@ a0 + sqrt(4 D t). Pure numpy.
 import numpy as np
 
 
+def value_at(times, values, t):
+    """The value of the last history row at or before t (NaN before the first)."""
+    k = np.searchsorted(times, t * (1.0 + 1e-9), side="right") - 1
+    return float(values[k]) if k >= 0 else float("nan")
+
+
 def first_arrival(times, front, x):
     """The first time the front is at or beyond x (NaN if never)."""
     passed = np.flatnonzero(np.asarray(front) >= x)

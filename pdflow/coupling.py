@@ -6,7 +6,10 @@ a^n = M^-1 (F_ext(t_n) - F_int(u^n) + F_p(p^{n+1})) (paper-notes item 7: the pre
 solved first) and the central-difference update. F_p is the pressure's force through the
 coupling chosen by the scene (paper Remark 1): ``fe`` uses the flow row's own Q (Q p), so
 the coupled operator is symmetric and the step has an energy; ``pd`` uses the PD pressure
-term of Eq. 2.14 (Q^PD p).
+term of Eq. 2.14 (Q^PD p); ``pd-symmetric`` uses Q^PD too and puts its transpose in the flow
+row: the skeleton's volume change alpha A (theta^n - theta^{n-1}) of each node (A its share
+of the flow domain, theta the PD dilatation), the pressure in Eq. 2.14 weighted by A / V so
+that the two rows are exact transposes at the sides too.
 """
 
 import numpy as np
@@ -22,7 +25,10 @@ class StaggeredPoroelastic(CentralDifference):
         super().__init__(grid, solid, loads, dt, stages, damping)
         self.flow = flow
         self.alpha = flow.properties.biot
-        self.use_pd_coupling = flow.properties.coupling == "pd"
+        self.use_pd_coupling = flow.properties.coupling in ("pd", "pd-symmetric")
+        self.symmetric = flow.properties.coupling == "pd-symmetric"
+        # A / V of each node: 1 inside, 1/2 on a side without mirror (1/4 at such a corner)
+        self.area_share = flow.nodal_area() / (grid.dx * grid.dx) if self.symmetric else None
         self.u_previous = self.u.duplicate()
         self.u.copy(self.u_previous)
 
@@ -32,7 +38,8 @@ class StaggeredPoroelastic(CentralDifference):
 
     def internal_force(self):
         if self.use_pd_coupling:
-            pressure = self.solid.ghosted_scalar(self.flow.pressure())
+            p = self.flow.pressure()
+            pressure = self.solid.ghosted_scalar(p * self.area_share if self.symmetric else p)
             return self.solid.force(self.u, pressure, self.alpha)
         f = self.solid.force(self.u)
         f += self.flow.fe_force_density()
@@ -40,9 +47,19 @@ class StaggeredPoroelastic(CentralDifference):
 
     def advance(self, observe=None):
         with self.stages("Flow solve"):
-            self.flow.step(self.u, self.u_previous, self.t + self.dt)
+            skeleton = self.skeleton_volume_change() if self.symmetric else None
+            self.flow.step(self.u, self.u_previous, self.t + self.dt, skeleton)
         self.u.copy(self.u_previous)
         super().advance(observe)
+
+    def skeleton_volume_change(self):
+        """alpha A (theta(u^n) - theta(u^{n-1})) at the owned nodes: the transpose of the
+        PD pressure force, with the bonds intact now. Leaves the solid's halo at u^n, which
+        the force pass of this step ghosts again."""
+        solid = self.solid
+        before = solid.dilatation(solid.ghosted_displacement(self.u_previous)).copy()
+        now = solid.dilatation(solid.ghosted_displacement(self.u))
+        return self.alpha * self.grid.dx * self.grid.dx * self.area_share * (now - before)
 
     def snapshot(self, v_minus, v_plus):
         return PoroSnapshot(self, v_minus, v_plus)

@@ -93,7 +93,8 @@ def pd_pressure_symbol(family, alpha, wavevectors):
 def undrained_coupling_symbol(family, wavevectors, alpha, storage, coupling):
     """Extra stiffness of the staggered step when the pore pressure follows the volume change
     without time to drain: p = -S^-1 Q^T u, fed back through the momentum row's coupling
-    (the FE Q, or the PD pressure term)."""
+    (the FE Q, or the PD pressure term); under pd-symmetric the flow row's Q^T is the PD
+    term's transpose too, so the extra stiffness is Hermitian and non-negative."""
     dx = family.dx
     q = q1_divergence_symbol(wavevectors, dx, alpha)
     s = q1_storage_symbol(wavevectors, dx, storage)
@@ -101,6 +102,8 @@ def undrained_coupling_symbol(family, wavevectors, alpha, storage, coupling):
         momentum = np.conj(q) / (dx * dx)
     else:
         momentum = pd_pressure_symbol(family, alpha, wavevectors)
+    if coupling == "pd-symmetric":      # the flow row is the PD term's transpose: V alpha theta
+        q = dx * dx * np.conj(momentum)
     return momentum[:, :, None] * q[:, None, :] / s[:, None, None]
 
 

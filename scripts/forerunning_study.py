@@ -61,6 +61,9 @@ VARIANTS = {
                ["fracture.c1=0.4", "fracture.c2=0.5"], ["fracture.c1=0.4", "fracture.c2=0.5"]),
     "pd coupling": ("momentum coupling through the PD term (Eq. 2.14) instead of the FE Q", None,
                     ["flow.coupling=pd"], ["flow.coupling=pd"]),
+    "pd symmetric": ("the PD term in the momentum row and its transpose (alpha d(V theta)) in "
+                     "the flow row instead of the FE Q in both", None,
+                     ["flow.coupling=pd-symmetric"], ["flow.coupling=pd-symmetric"]),
     "conserved": ("volume-conserving fracture flow (transmissivity law)", None,
                   ["fracture.volume_coupling=conserved",
                    "fracture.permeability_law=transmissivity"],

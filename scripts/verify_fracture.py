@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Fracture verification: the built-in sneddon, griffith and kgd scenes at three grid sizes
+"""Fracture verification: the built-in sneddon, griffith, griffith-tension and kgd scenes at three grid sizes
 against their exact solutions (pdflow.verification.fracture), kgd under both fracture
 volume couplings, and the fracture energy forerunning-dry dissipates per unit of new crack
 against G_c. One table (Markdown and CSV), figures, and error against run time.
 
     python scripts/verify_fracture.py [-o pdflow-out/verify-fracture] [--quick] [--ranks 2]
-                                      [--only sneddon griffith kgd]
+                                      [--only sneddon griffith griffith-tension kgd]
 
 --quick runs the coarsest grid only. A run whose summary.json says it finished, for the same
 resolved scene, is read again instead of repeated (delete its folder to redo it).
@@ -26,28 +26,44 @@ from pdflow.verification import fracture  # noqa: E402
 from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
 
 GRIDS = {"sneddon": (0.01, 0.005, 0.0025), "griffith": (0.01, 0.005, 0.0025),
+         "griffith-tension": (0.01, 0.005, 0.0025),
          "kgd": (0.01, 0.005, 0.0025), "forerunning-dry": (0.005, 0.0025)}
-MODELS = {"sneddon": (None,), "griffith": (None,), "kgd": ("conserved", "paper"),
+MODELS = {"sneddon": (None,), "griffith": (None,), "griffith-tension": (None,), "kgd": ("conserved", "paper"),
           "forerunning-dry": (None,)}
+#: (dx, m_r) besides the grids' m_r = 2: an m_r-convergence at delta / a = 0.4 (delta = 2 cm),
+#: and m_r = 4 at delta / a = 0.2
+M_STUDY = {"griffith": ((0.02 / 3.0, 3.0), (0.005, 4.0), (0.0025, 4.0)),
+           "griffith-tension": ((0.02 / 3.0, 3.0), (0.005, 4.0), (0.0025, 4.0))}
 #: the paper's model sends the kgd crack through the body: its two coarser grids suffice
 SKIP = {("kgd", "paper", 0.0025)}
 #: what a scene needs besides its grid: forerunning-dry's energies
 EXTRA = {"forerunning-dry": ["output.energy=true"]}
-COLUMNS = ("scene", "quantity", "exact", "pdflow", "error", "dx", "wall_time")
+COLUMNS = ("scene", "quantity", "exact", "pdflow", "error", "dx", "m_r", "wall_time")
 
 
-def overrides_of(name, dx, model):
+def cases(name, quick):
+    """(model, dx, m_r) of each run of a scene: its grids at the scene's m_r, then its
+    m_r-study; m_r None keeps the scene's."""
+    grids = GRIDS[name][:1] if quick else GRIDS[name]
+    found = [(model, dx, None) for model in MODELS[name] for dx in grids
+             if (name, model, dx) not in SKIP]
+    return found + ([] if quick else [(None, dx, m) for dx, m in M_STUDY.get(name, ())])
+
+
+def overrides_of(name, dx, model, m_r=None):
     found = [f"grid.dx={dx}"] + EXTRA.get(name, [])
     if model is not None:
         found.append(f"fracture.volume_coupling={model}")
+    if m_r is not None:
+        found.append(f"grid.m_r={m_r}")
     return found
 
 
-def run_case(outdir, name, dx, model, ranks):
-    """(run, resolved scene) of one scene at one dx, run or read again."""
-    overrides = overrides_of(name, dx, model)
+def run_case(outdir, name, dx, model, ranks, m_r=None):
+    """(run, resolved scene) of one scene at one dx (and m_r), run or read again."""
+    overrides = overrides_of(name, dx, model, m_r)
     scene = load_scene(name, overrides)
-    out = outdir / f"{name}-{model or 'default'}-dx{dx:g}"
+    out = outdir / (f"{name}-{model or 'default'}-dx{dx:g}" + (f"-m{m_r:g}" if m_r else ""))
     found = finished_run(out, scene)
     if found is not None:
         return found, scene
@@ -65,16 +81,16 @@ def unstable_rows(run, scene, name):
              "quantity": f"stopped unstable at t = {failure.get('time', float('nan')):.3g} s "
                          f"({failure.get('field', '?')})", "exact": float("nan"),
              "pdflow": float("nan"), "error": float("nan"), "dx": scene["grid"]["dx"],
-             "wall_time": run.wall}]
+             "m_r": scene["grid"]["m_r"], "wall_time": run.wall}]
 
 
 def table(rows):
-    lines = ["| scene | quantity | exact | pdflow | error | dx [m] | wall time [s] |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| scene | quantity | exact | pdflow | error | dx [m] | m_r | wall time [s] |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['scene']} | {r['quantity']} | {r['exact']:.4g} | "
-                     f"{r['pdflow']:.4g} | {100 * r['error']:+.2f} % | {r['dx']:g} | "
-                     f"{r['wall_time']:.0f} |")
+                     f"{r['pdflow']:.4g} | {100 * r['error']:+.2f} % | {r['dx']:.4g} | "
+                     f"{r['m_r']:g} | {r['wall_time']:.0f} |")
     return "\n".join(lines)
 
 
@@ -140,6 +156,45 @@ def plot_kgd(path, runs):
     plt.close(fig)
 
 
+def plot_griffith(path, runs):
+    """Load over its LEFM value at the first broken bond and at a horizon's growth: against
+    delta / a at m_r = 2 and 4, and against m_r at delta = 2 cm."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (by_delta, by_m) = plt.subplots(1, 2, figsize=(11, 4))
+    series = {}
+    for run, scene in runs:
+        grid = scene["grid"]
+        ratio = grid["dx"] * grid["m_r"] / fracture.initial_half_length(scene)
+        for r in fracture.measure_griffith(run, scene):
+            series.setdefault((scene["name"], r["quantity"]), []).append(
+                (ratio, grid["m_r"], r["pdflow"] / r["exact"]))
+    colours = plt.get_cmap("tab10").colors
+    for k, ((name, quantity), points) in enumerate(sorted(series.items())):
+        style = dict(marker="os^v"[k % 4], color=colours[k % len(colours)],
+                     ls="-" if "growth" in quantity else ":")
+        for m_r, fill in ((2.0, "full"), (4.0, "none")):
+            grids = sorted(p for p in points if p[1] == m_r)
+            by_delta.plot([p[0] for p in grids], [p[2] for p in grids], fillstyle=fill,
+                          label=f"{name}: {quantity}, m_r = {m_r:g}", **style)
+        study = sorted((p for p in points if abs(p[0] - 0.4) < 1e-6), key=lambda p: p[1])
+        by_m.plot([p[1] for p in study], [p[2] for p in study], **style)
+    for ax in (by_delta, by_m):
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.axhspan(0.85, 1.15, color="0.9", zorder=0)
+        ax.set_ylabel("pdflow / LEFM")
+        ax.grid(alpha=0.3)
+    by_delta.set_xscale("log")
+    by_delta.set_xlabel("delta / a (filled: m_r = 2, open: m_r = 4)")
+    by_m.set_xlabel("m_r (delta / a = 0.4)")
+    by_delta.legend(fontsize="xx-small")
+    fig.suptitle("griffith: the load at the first broken bond and at a horizon's growth")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_error_vs_time(path, rows):
     import matplotlib
     matplotlib.use("Agg")
@@ -147,7 +202,8 @@ def plot_error_vs_time(path, rows):
     fig, ax = plt.subplots(figsize=(9, 4.5))
     series = {}
     for r in rows:
-        if "(paper)" not in r["scene"]:     # the paper model does not converge to the exact one
+        # the paper model does not converge to the exact one; the m_r-study is not a dx series
+        if "(paper)" not in r["scene"] and r["m_r"] == 2.0:
             series.setdefault(f"{r['scene']}: {r['quantity']}", []).append(r)
     colours = plt.get_cmap("tab10").colors
     for k, (label, points) in enumerate(series.items()):
@@ -174,22 +230,18 @@ def main():
     outdir.mkdir(parents=True, exist_ok=True)
     rows, by_scene = [], {}
     for name in args.only:
-        grids = GRIDS[name][:1] if args.quick else GRIDS[name]
-        for model in MODELS[name]:
-            for dx in grids:
-                if (name, model, dx) in SKIP:
-                    continue
-                run, scene = run_case(outdir, name, dx, model, args.ranks)
-                if run.returncode == 3:
-                    found = unstable_rows(run, scene, name)
-                else:
-                    found = fracture.MEASURES[name](run, scene)
-                    by_scene.setdefault(name, []).append((run, scene))
-                rows += found
-                for r in found:
-                    print(f"{r['scene']:>16s} dx {dx:<7g} {r['quantity']:<24s} exact "
-                          f"{r['exact']:.4g} pdflow {r['pdflow']:.4g} ({100 * r['error']:+.2f} %)"
-                          f" {r['wall_time']:.0f} s", flush=True)
+        for model, dx, m_r in cases(name, args.quick):
+            run, scene = run_case(outdir, name, dx, model, args.ranks, m_r)
+            if run.returncode == 3:
+                found = unstable_rows(run, scene, name)
+            else:
+                found = fracture.MEASURES[name](run, scene)
+                by_scene.setdefault(name, []).append((run, scene))
+            rows += found
+            for r in found:
+                print(f"{r['scene']:>16s} dx {dx:<7.4g} m_r {r['m_r']:g} {r['quantity']:<24s} "
+                      f"exact {r['exact']:.4g} pdflow {r['pdflow']:.4g} "
+                      f"({100 * r['error']:+.2f} %) {r['wall_time']:.0f} s", flush=True)
     text = table(rows)
     (outdir / "verify_fracture.md").write_text(text + "\n")
     with open(outdir / "verify_fracture.csv", "w", newline="") as f:
@@ -198,6 +250,9 @@ def main():
         writer.writerows(rows)
     if "sneddon" in by_scene:
         plot_sneddon(outdir / "sneddon_profile.png", by_scene["sneddon"])
+    griffith = by_scene.get("griffith", []) + by_scene.get("griffith-tension", [])
+    if griffith:
+        plot_griffith(outdir / "griffith_loads.png", griffith)
     if "kgd" in by_scene:
         plot_kgd(outdir / "kgd_history.png", by_scene["kgd"])
     plot_error_vs_time(outdir / "fracture_error_vs_runtime.png", rows)

@@ -96,6 +96,37 @@ def test_detached_zone_is_one_event_with_its_time_distance_and_join():
     assert summary["forerunning_events"][0]["distance_ahead"] == pytest.approx(0.01)
 
 
+def test_running_advance_leaves_out_the_zone_a_join_jumps_over():
+    """In forerunning_history the tip cuts one column every 3 updates; the join at update 411
+    adds the zone's 4 columns [157, 161) at once. The running advance is the 166 columns the
+    main crack grew less those 4, and its speed the tip's own dx / (3 updates); the length's
+    speed is higher where the window holds the jump."""
+    tracker = CrackTracker(DX)
+    forerunning_history(tracker)
+    summary = tracker.summary()
+    assert summary["crack_length_final"] == pytest.approx((A0_COLUMNS + 166) * DX)
+    assert summary["running_advance"] == pytest.approx((166 - 4) * DX)
+    own = DX / (3 * STEP)
+    assert summary["max_running_speed"] == pytest.approx(own, rel=0.03)
+    assert summary["max_tip_speed"] > 1.15 * own
+    restored = CrackTracker.from_dict(tracker.to_dict())
+    assert restored.summary() == summary
+
+
+def test_rayleigh_warning_tells_a_join_from_a_running_tip():
+    from pdflow.observers.crack import Crack
+    speed = {"rayleigh_speed": 1800.0, "max_trailing": 3600.0, "max_over_rayleigh": 2.0,
+             "max_running": 900.0, "running_over_rayleigh": 0.5}
+    joined, = Crack.warnings(None, {"tip_speed": speed})
+    assert "by joining damage zones" in joined and "at most 900 m/s" in joined
+    speed.update(max_running=2700.0, running_over_rayleigh=1.5)
+    running, = Crack.warnings(None, {"tip_speed": speed})
+    assert "cut the line at up to 2700 m/s, 1.50 times" in running
+    speed.update(max_trailing=900.0, max_over_rayleigh=0.5, max_running=900.0,
+                 running_over_rayleigh=0.5)
+    assert Crack.warnings(None, {"tip_speed": speed}) == []
+
+
 def test_zone_not_yet_joined_has_no_join_time():
     tracker = CrackTracker(DX)
     for k in range(405):

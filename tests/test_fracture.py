@@ -176,3 +176,15 @@ def test_fracture_permeability_follows_the_cubic_law():
     transmissive = domains.FractureFlow(**{**props.__dict__, "permeability_law": "transmissivity"})
     _, mobility_t, _, _ = domains.element_properties(phi, aperture, transmissive)
     assert mobility_t[2] == pytest.approx(1e-12 / (12 * 0.0025) / 1e-3)
+
+
+def test_initial_crack_cuts_the_bonds_ending_on_its_tip_whatever_dx_rounds_to():
+    """a = 50 mm is 7.5 dx at dx = 2 cm / 3: the vertical bonds of column 7 have their
+    midpoint on the tip. Typed as 0.0066666666667 the midpoint lands 2.5e-13 m past it; the
+    cut must not depend on that."""
+    counts = []
+    for dx in (0.02 / 3.0, 0.0066666666667):
+        scene = load_scene("griffith", [f"grid.dx={dx}", "grid.m_r=3.0"])
+        _, _, solid = build_solid(scene, MPI.COMM_SELF)
+        counts.append(int((solid.bonds.intact == 0).sum()))
+    assert counts[0] == counts[1] > 0

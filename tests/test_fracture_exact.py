@@ -49,6 +49,20 @@ def test_griffith_numbers_for_a_10_GPa_solid():
     assert fe.sneddon_stress_intensity(0.05, p_c) == pytest.approx(fe.toughness(1.0, E_PRIME))
 
 
+def test_partly_loaded_growth_factor_from_the_crack_green_function():
+    """K at the tip x = l of the crack |x| < l with unit pressure on |x| < a, by quadrature of
+    the point-load weight sqrt((l + s) / (l - s)) / sqrt(pi l): the factor is p_c / p(l) in
+    K terms, 1 at l = a, and pi / (2 sqrt(1.4) arcsin(1 / 1.4)) = 1.66863 at l = 1.4 a."""
+    a = 0.05
+    for l in (a, 1.1 * a, 1.4 * a, 3.0 * a):
+        weight = lambda s: np.sqrt((l + s) / (l - s)) / np.sqrt(np.pi * l)
+        K, _ = integrate.quad(weight, -a, a, epsabs=0.0, epsrel=1e-10, limit=200)
+        assert fe.partly_loaded_growth_factor(a, l) == pytest.approx(np.sqrt(np.pi * a) / K,
+                                                                     rel=1e-8)
+    assert fe.partly_loaded_growth_factor(a, a) == pytest.approx(1.0, rel=1e-12)
+    assert fe.partly_loaded_growth_factor(a, 1.4 * a) == pytest.approx(1.66863, rel=1e-5)
+
+
 def test_strip_factor():
     """Tada's fit: 1 for a small crack, and at a/b = 1/2: 0.9975 sqrt(sqrt 2) = 1.18623."""
     assert fe.strip_factor(1e-4, 1.0) == pytest.approx(1.0, abs=1e-7)

@@ -15,7 +15,9 @@ COARSE = ["grid.dx=0.01"]
 #: relative errors at dx = 1 cm, from the convergence study
 EXPECTED = {
     "sneddon": {"opening at x = dx/2": 0.0376, "crack volume": 0.1488},
-    "griffith": {"initiation pressure": 0.4617},
+    "griffith": {"load at the first broken bond": 0.4617, "load at growth by delta": 0.5306},
+    "griffith-tension": {"load at the first broken bond": -0.0417,
+                         "load at growth by delta": 0.4380},
     "kgd": {"half-length (broken bonds)": 0.7999, "open length (w > w(0)/10)": 0.2210,
             "inlet opening": -0.0907, "inlet net pressure": -0.1101,
             "crack volume / injected": -0.0012},

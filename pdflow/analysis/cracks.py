@@ -39,6 +39,11 @@ Rules (checkable by hand from ``broken_fraction``):
    last update before the length first exceeded its first recorded value);
    ``max_tip_speed`` is the largest windowed speed.
 
+   Running advance: the main crack's advance into columns that were not cracked at the
+   previous update, summed over updates (a join's jump over a known zone left out); its
+   windowed slope is the speed of the tip cutting the line itself, which the Rayleigh
+   speed bounds.
+
 7. Edge damage: a zone that reaches into the last ``edge_columns`` columns (within a horizon
    of the far side x = W, where a reflected wave breaks bonds) is edge damage, reported apart
    (``edge_damage``, once, when it first appears) and never a forerunning event; it is not
@@ -129,6 +134,7 @@ class CrackTracker:
         self._fronts = []
         self._times = []
         self._lengths = []
+        self._running = []      # the running advance (rule 6) at every update
         self._events = []
         self._extents = []      # per event, the columns [s, e) of its zone at the last update
         self._known = None      # columns of the main crack and zones at the previous update
@@ -154,12 +160,22 @@ class CrackTracker:
         known[:n_main] = True
         for s, e in zip(zone_starts, zone_ends):
             known[s:e] = True
+        self._running.append(self._running_advance(n_main))
         self._known = known
         inner = ends[ends <= cracked.size - self.edge_columns] if at_edge.any() else ends
         self._fronts.append(float(max(inner.max(initial=0), n_main) * self.dx))
         self._times.append(float(t))
         self._lengths.append(tip)
         return tip
+
+    def _running_advance(self, n_main):
+        """Rule 6's running advance after this update: the previous one plus the new main
+        columns that nothing cracked held at the previous update."""
+        if self._known is None:
+            return 0.0
+        before = int(round(self._lengths[-1] / self.dx))
+        cut = np.count_nonzero(~self._known[before:n_main]) if n_main > before else 0
+        return self._running[-1] + cut * self.dx
 
     def _detect_edge_damage(self, t, zone_starts, zone_ends):
         """Rule 7: edge zones overlapping nothing known at the previous update."""
@@ -204,6 +220,7 @@ class CrackTracker:
         return {"dx": self.dx, "threshold": self.threshold,
                 "min_zone_columns": self.min_zone_columns, "edge_columns": self.edge_columns,
                 "times": list(self._times), "lengths": list(self._lengths),
+                "running": list(self._running),
                 "fronts": list(self._fronts), "edge_damage": [dict(e) for e in self._edge],
                 "events": self.events(),
                 "extents": [list(extent) for extent in self._extents],
@@ -214,6 +231,9 @@ class CrackTracker:
         tracker = cls(state["dx"], state["threshold"], state["min_zone_columns"],
                       state["edge_columns"])
         tracker._times, tracker._lengths = list(state["times"]), list(state["lengths"])
+        # a record from before the running advance: every advance counted as the tip's own
+        tracker._running = list(state.get("running", np.subtract(state["lengths"],
+                                                                  state["lengths"][:1])))
         tracker._fronts = list(state["fronts"])
         tracker._edge = [dict(e) for e in state["edge_damage"]]
         tracker._events = [dict(event) for event in state["events"]]
@@ -249,6 +269,14 @@ class CrackTracker:
             return times, lengths
         return times, windowed_slope(times, lengths, self._window(window))
 
+    def running_speed(self, window=None):
+        """(times, speed of the running advance [m/s]) by rule 6's window: the tip's own speed,
+        joins left out."""
+        times = np.array(self._times)
+        if times.size == 0:
+            return times, times
+        return times, windowed_slope(times, np.array(self._running), self._window(window))
+
     def trailing_speed(self, window):
         """The tip speed at the last update from the updates within ``window`` before it (a
         least-squares line, as rule 6 but looking back only, so that it is known as the run
@@ -279,6 +307,8 @@ class CrackTracker:
         times, lengths = self.lengths()
         _, speed = self.tip_speed(window)
         finite = speed[np.isfinite(speed)]
+        _, running = self.running_speed(window)
+        running = running[np.isfinite(running)]
         return {
             "rule": f"column cracked when broken_fraction >= {self.threshold}; crack length = "
                     "right edge of the cracked run connected to x = 0",
@@ -292,5 +322,7 @@ class CrackTracker:
             "damage_front_final": self._fronts[-1] if self._fronts else None,
             "mean_tip_speed": self.mean_tip_speed(),
             "max_tip_speed": float(finite.max()) if finite.size else None,
+            "max_running_speed": float(running.max()) if running.size else None,
+            "running_advance": self._running[-1] if self._running else None,
             "speed_window": self._window(window),
         }

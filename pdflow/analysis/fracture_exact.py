@@ -77,6 +77,14 @@ def griffith_pressure(G_c, E_prime, a):
     return toughness(G_c, E_prime) / np.sqrt(np.pi * a)
 
 
+def partly_loaded_growth_factor(a, l):
+    """p(l) / p_c for a crack |x| < l whose faces carry the pressure on |x| < a only: with
+    K_I = 2 p sqrt(l / pi) arcsin(a / l) (Tada, Paris & Irwin, the centre crack with a
+    uniform pressure on part of its faces), K_I = K_Ic at p(l) = p_c pi / (2 sqrt(l/a)
+    arcsin(a/l)), 1 at l = a and rising: the crack grows stably beyond its loaded part."""
+    return np.pi / (2.0 * np.sqrt(l / a) * np.arcsin(a / l))
+
+
 # --------------------------------------------------------------------------------------
 # Elasticity of power-law openings (units: half-length 1, E' = 1)
 # --------------------------------------------------------------------------------------

@@ -25,6 +25,22 @@ def mirror_signs(solid_kinds):
     return signs
 
 
+def nodal_area(grid, mirrored):
+    """Owned [j, i] share of the flow domain of each node, the row sums of a Q1 mass matrix
+    with unit coefficient: dx^2 inside, half of it on a side without mirror elements (a
+    quarter at a corner of two such sides)."""
+    factors = []
+    for (low, high), first, size, n in ((("left", "right"), grid.xs, grid.nx_local, grid.nx),
+                                        (("bottom", "top"), grid.ys, grid.ny_local, grid.ny)):
+        f = np.ones(size)
+        for side, index in ((low, 0), (high, n - 1)):
+            if side not in mirrored and first <= index < first + size:
+                f[index - first] *= 0.5
+        factors.append(f)
+    fx, fy = factors
+    return grid.dx * grid.dx * fy[:, None] * fx[None, :]
+
+
 class FlowProblem:
     """p on the grid, advanced by ``step(u^n, u^{n-1})`` (Eq. 3.4.5, paper-notes item 6).
 
@@ -38,6 +54,7 @@ class FlowProblem:
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
             ownership_ranges=grid.ownership_ranges(), comm=grid.comm)
+        self.mirrored = set(mirror_signs(solid_kinds))
         self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
                                      properties.mobility, properties.biot,
                                      mirror=mirror_signs(solid_kinds),
@@ -66,6 +83,7 @@ class FlowProblem:
         self.q = self.da.createGlobalVec() if self.sources else None
         self._factors = None
         self.force_vec = grid.da_vector.createGlobalVec()
+        self.skeleton = None
 
     def point_source(self, source):
         """Nodal source vector of a constant point injection (volume rate per thickness)."""
@@ -96,10 +114,16 @@ class FlowProblem:
             self._factors = factors
         return self.q
 
-    def step(self, u_now, u_previous, t):
-        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1}, with the
+    def step(self, u_now, u_previous, t, skeleton=None):
+        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1} (or the
+        skeleton's volume change ``skeleton`` over the step, a [j, i] array), with the
         sources active over the step ending at t."""
-        return self.solver.step(self.p, self.source_vector(t), u_now, u_previous)
+        if skeleton is not None:
+            if self.skeleton is None:
+                self.skeleton = self.da.createGlobalVec()
+            self.grid.scalar_array(self.skeleton)[...] = skeleton
+        return self.solver.step(self.p, self.source_vector(t), u_now, u_previous,
+                                skeleton=None if skeleton is None else self.skeleton)
 
     def pressure(self):
         """Owned excess pressure p - p0 as a [j, i] view."""
@@ -113,6 +137,10 @@ class FlowProblem:
     def previous_pressure(self):
         """Owned p^{n-1} as a [j, i] view (the solver's extrapolation reads it)."""
         return self.grid.scalar_array(self.solver.p_previous)
+
+    def nodal_area(self):
+        """Owned [j, i] share of the flow domain of each node (``nodal_area``)."""
+        return nodal_area(self.grid, self.mirrored)
 
     def fe_force_density(self):
         """Q p / V: the pressure's force density through the FE coupling matrix, [j, i, c].
@@ -131,7 +159,7 @@ class FlowProblem:
         self.matrices.destroy()
         for _, _, q in self.sources:
             q.destroy()
-        for obj in (self.p, self.q, self.force_vec, self.da):
+        for obj in (self.p, self.q, self.force_vec, self.skeleton, self.da):
             if obj is None:
                 continue
             obj.destroy()

@@ -21,7 +21,7 @@ class PoroProperties:
     storage: float        # S, 1/Pa
     mobility: float       # k / mu_w, m^2/(Pa s)
     theta: float          # theta of the theta-method
-    coupling: str         # which coupling matrix the momentum row uses: "fe" or "pd"
+    coupling: str         # the coupling of the two rows: "fe", "pd" or "pd-symmetric"
 
 
 def storage_coefficient(flow):

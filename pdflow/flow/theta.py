@@ -181,10 +181,11 @@ class ThetaStep:
         """out = H p."""
         self.matrices.H.mult(p, out)
 
-    def step(self, p, q=None, u_now=None, u_prev=None):
+    def step(self, p, q=None, u_now=None, u_prev=None, skeleton=None):
         """Overwrite p = p^n with p^{n+1} (its prescribed nodes are set to g first); q: nodal
         sources [m^2/s] or None; u_now, u_prev: u^n and u^{n-1} on da_u, or None for no
-        coupling.  Returns the KSP iterations."""
+        coupling; ``skeleton``: the coupling row's volume change over the step given
+        instead of Q^T (u^n - u^{n-1}) (a vector on da_p).  Returns the KSP iterations."""
         if self._built_revision != self.matrices.revision:
             self._build_system()
         m, rhs, work, dt = self.matrices, self._rhs, self._work, self.dt
@@ -196,12 +197,16 @@ class ThetaStep:
         rhs.axpy(-dt * self._scale, work)
         if q is not None:
             rhs.axpy(dt * self._scale, q)
-        if u_now is not None:
+        if skeleton is not None:
+            skeleton.copy(work)
+        elif u_now is not None:
             u_now.copy(self._du)
             self._du.axpy(-1.0, u_prev)
             m.divergence(self._du, work)
+        coupled = skeleton is not None or u_now is not None
+        if coupled:
             rhs.axpy(-self._scale, work)
-        self.ledger.record_rhs(dt, work if u_now is not None else None, q)
+        self.ledger.record_rhs(dt, work if coupled else None, q)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
         self.ksp.solve(rhs, p)

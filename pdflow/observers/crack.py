@@ -68,19 +68,27 @@ class Crack(Observer):
     def results(self, history):
         speeds = np.asarray(history.column("tip_speed"))
         fastest = float(speeds.max()) if speeds.size else 0.0
+        _, running = self.tracker.running_speed(self.speed_window)
+        running = float(np.nanmax(running, initial=0.0)) if running.size else 0.0
         return {**self.tracker.summary(), "critical_stretch": self.critical_stretch,
                 "tip_speed": {"trailing_window": self.speed_window, "max_trailing": fastest,
-                              "rayleigh_speed": self.rayleigh_speed,
-                              "max_over_rayleigh": fastest / self.rayleigh_speed}}
+                              "max_running": running, "rayleigh_speed": self.rayleigh_speed,
+                              "max_over_rayleigh": fastest / self.rayleigh_speed,
+                              "running_over_rayleigh": running / self.rayleigh_speed}}
 
     def warnings(self, results):
         speed = results["tip_speed"]
-        if speed["max_over_rayleigh"] <= 1.0:
-            return []
-        return [f"the crack tip moved at up to {speed['max_trailing']:.4g} m/s, "
-                f"{speed['max_over_rayleigh']:.2f} times the Rayleigh speed "
-                f"{speed['rayleigh_speed']:.4g} m/s of the solid: a running tip cannot; the "
-                f"damage front is carried ahead by something else (a wave, pore pressure)"]
+        c_R = f"the Rayleigh speed {speed['rayleigh_speed']:.4g} m/s of the solid"
+        if speed["running_over_rayleigh"] > 1.0:
+            return [f"the crack tip cut the line at up to {speed['max_running']:.4g} m/s, "
+                    f"{speed['running_over_rayleigh']:.2f} times {c_R}: a running tip cannot; "
+                    f"the damage is carried ahead by something else (a wave, pore pressure)"]
+        if speed["max_over_rayleigh"] > 1.0:
+            return [f"the main crack grew at up to {speed['max_trailing']:.4g} m/s, "
+                    f"{speed['max_over_rayleigh']:.2f} times {c_R}, by joining damage zones "
+                    f"ahead of it; its tip's own advance stayed below (at most "
+                    f"{speed['max_running']:.4g} m/s)"]
+        return []
 
     def describe(self, results):
         events, edge = results["forerunning_events"], results["edge_damage"]

@@ -101,7 +101,9 @@ def make_bond_state(grid, family, fracture, s_c):
     crack = fracture["initial_crack"]
     if crack is not None:
         crossing, midpoint = crossing_masks(grid, family, crack["y"])
-        cut = crossing & (midpoint >= crack["from"]) & (midpoint <= crack["to"])
+        # a bond whose midpoint is on an end is cut whatever the rounding of dx typed
+        slack = 1e-9 * grid.dx
+        cut = crossing & (midpoint >= crack["from"] - slack) & (midpoint <= crack["to"] + slack)
         intact[cut] = 0
     return BondState(intact=intact, breakable=breakable, critical_stretch=s_c)
 

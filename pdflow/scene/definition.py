@@ -141,9 +141,11 @@ FLOW = Section({
     "viscosity": Number(unit="Pa s", low=0.0, low_open=True, doc="mu_w"),
     "theta": Number(default=0.5, unit="-", low=0.5, high=1.0,
                     doc="theta-method: 0.5 Crank-Nicolson, 1 backward Euler"),
-    "coupling": Choice(("fe", "pd"), default="fe",
-                       doc="coupling matrix of the momentum row (paper Remark 1): fe, the Q "
-                           "of the flow row (energy-consistent); pd, the PD term Q^PD"),
+    "coupling": Choice(("fe", "pd", "pd-symmetric"), default="fe",
+                       doc="coupling of the two rows (paper Remark 1): fe, the momentum row "
+                           "uses the Q of the flow row (energy-consistent); pd, the momentum "
+                           "row uses the PD term Q^PD of Eq. 2.14; pd-symmetric, Q^PD in the "
+                           "momentum row and its transpose, alpha d(V theta), in the flow row"),
     "preconditioner": Choice(("bjacobi", "mg"), default=None,
                              doc="short form of solver.pc_type: bjacobi, block Jacobi / "
                                  "ICC(1), fastest on small grids and one rank; mg, pdflow's "

@@ -3,12 +3,14 @@ exact solutions (``pdflow.analysis.fracture_exact``), from what a run writes.
 
 Each ``measure_*`` takes a finished run (``runs.Run``) and returns rows of the verification
 table: the scene, the quantity, its exact value, pdflow's, the relative error, dx and the
-run's wall time. What each compares:
+run's wall time (and m_r). What each compares:
 
 - sneddon: the opening of the column beside the symmetry line (x = dx/2) and the crack's
   opening volume (half model: half of 2 pi p a^2 / E'), at the end of the damped run;
-- griffith: the face pressure at the first broken bond against p_c = K_Ic / sqrt(pi a),
-  divided by Tada's strip factor for the body's finite width;
+- griffith, griffith-tension: the face pressure (remote tension) at the first broken bond
+  against p_c = K_Ic / sqrt(pi a), divided by Tada's strip factor for the body's finite
+  width, and at a growth of the main crack by one horizon against LEFM's load for that
+  length (p_c under remote tension; stable growth beyond the loaded faces under pressure);
 - forerunning-dry (with output.energy): the energy its breaking bonds dissipated per unit of
   new crack length against G_c;
 - kgd: at the end time, the half-length (the main crack's tip: its broken bonds), the open
@@ -39,7 +41,8 @@ def row(run, scene, quantity, exact_value, value, model=None):
     name = scene["name"] + (f" ({model})" if model else "")
     return {"scene": name, "quantity": quantity, "exact": float(exact_value),
             "pdflow": float(value), "error": float(value / exact_value - 1.0),
-            "dx": scene["grid"]["dx"], "wall_time": run.summary()["wall_time"]}
+            "dx": scene["grid"]["dx"], "m_r": scene["grid"]["m_r"],
+            "wall_time": run.summary()["wall_time"]}
 
 
 def initial_half_length(scene):
@@ -69,13 +72,46 @@ def griffith_exact(scene):
         exact.strip_factor(a, b)
 
 
-def measure_griffith(run, scene):
-    h = run.history()
+def remote_tension(scene, t):
+    """The normal traction on the top side of the scene's loads at time t."""
+    return sum(load["value"][1] * ramp_factor(t, load["start"], load["ramp"])
+               for load in scene["loads"] if load["type"] == "traction" and load["side"] == "top")
+
+
+def griffith_load(scene, t):
+    """The load that sets K of the griffith scenes: face pressure or remote tension."""
+    return face_pressure(scene, t) + remote_tension(scene, t)
+
+
+def load_at_first_broken_bond(h, scene):
     broken = np.flatnonzero(h["broken_bonds"] > 0)
-    if broken.size == 0:
-        return [row(run, scene, "initiation pressure", griffith_exact(scene), np.nan)]
-    return [row(run, scene, "initiation pressure", griffith_exact(scene),
-                face_pressure(scene, h["time"][broken[0]]))]
+    return griffith_load(scene, h["time"][broken[0]]) if broken.size else np.nan
+
+
+def load_at_growth(h, scene, advance):
+    """The load when the main crack is ``advance`` longer than at the start."""
+    grown = np.flatnonzero(h["crack_length"] - h["crack_length"][0] >= advance - 1e-12)
+    return griffith_load(scene, h["time"][grown[0]]) if grown.size else np.nan
+
+
+def griffith_growth_exact(scene, advance):
+    """LEFM's load for the crack grown by ``advance``: p_c under remote tension (unstable
+    growth), p_c times partly_loaded_growth_factor under the fixed face load (stable)."""
+    p_c, a = griffith_exact(scene), initial_half_length(scene)
+    if face_pressure(scene, scene["time"]["t_end"]) > 0.0:
+        return p_c * exact.partly_loaded_growth_factor(a, a + advance)
+    return p_c
+
+
+def measure_griffith(run, scene):
+    """The load at the first broken bond (a lattice event: at a fixed horizon it falls as
+    the bonds shorten) and at a growth of one horizon (the crack's), against LEFM."""
+    h = run.history()
+    delta = scene["grid"]["dx"] * scene["grid"]["m_r"]
+    return [row(run, scene, "load at the first broken bond", griffith_exact(scene),
+                load_at_first_broken_bond(h, scene)),
+            row(run, scene, "load at growth by delta", griffith_growth_exact(scene, delta),
+                load_at_growth(h, scene, delta))]
 
 
 def kgd_rate(scene):
@@ -139,5 +175,6 @@ def measure_fracture_energy(run, scene):
                 dissipated[-1] / advance[-1])]
 
 
-MEASURES = {"sneddon": measure_sneddon, "griffith": measure_griffith, "kgd": measure_kgd,
+MEASURES = {"sneddon": measure_sneddon, "griffith": measure_griffith,
+            "griffith-tension": measure_griffith, "kgd": measure_kgd,
             "forerunning-dry": measure_fracture_energy}

@@ -31,8 +31,8 @@ GRIDS = {"sneddon": (0.01, 0.005, 0.0025), "griffith": (0.01, 0.005, 0.0025),
 MODELS = {"sneddon": (None,), "griffith": (None,), "griffith-tension": (None,), "kgd": ("conserved", "paper"),
           "forerunning-dry": (None,)}
 #: (dx, m_r) besides the grids' m_r = 2: an m_r-convergence at delta / a = 0.4 (delta = 2 cm),
-#: and m_r = 4 at delta / a = 0.2
-M_STUDY = {"griffith": ((0.02 / 3.0, 3.0), (0.005, 4.0), (0.0025, 4.0)),
+#: and under remote tension m_r = 4 at delta / a = 0.2 too
+M_STUDY = {"griffith": ((0.02 / 3.0, 3.0), (0.005, 4.0)),
            "griffith-tension": ((0.02 / 3.0, 3.0), (0.005, 4.0), (0.0025, 4.0))}
 #: the paper's model sends the kgd crack through the body: its two coarser grids suffice
 SKIP = {("kgd", "paper", 0.0025)}
@@ -162,7 +162,7 @@ def plot_griffith(path, runs):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (by_delta, by_m) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (by_delta, by_m) = plt.subplots(1, 2, figsize=(14, 4))
     series = {}
     for run, scene in runs:
         grid = scene["grid"]
@@ -188,9 +188,9 @@ def plot_griffith(path, runs):
     by_delta.set_xscale("log")
     by_delta.set_xlabel("delta / a (filled: m_r = 2, open: m_r = 4)")
     by_m.set_xlabel("m_r (delta / a = 0.4)")
-    by_delta.legend(fontsize="xx-small")
     fig.suptitle("griffith: the load at the first broken bond and at a horizon's growth")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 0.74, 1.0))
+    fig.legend(*by_delta.get_legend_handles_labels(), loc="center right", fontsize="x-small")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

@@ -131,11 +131,13 @@ def test_volume_balance_of_the_injection_holds_and_shows_the_papers_gap(pdflow, 
     volume = read_summary(tmp_path)["results"]["fluid_volume"]
     assert volume["model"] == coupling
     if coupling == "paper":
-        # the crack opens without being filled: its volume is several times the injected
-        assert volume["crack_to_injected"] > 2.0
+        # the crack opens without being filled: its volume is 4.99 times the injected
+        # (measured on this grid at 0.1 ms)
+        assert volume["crack_to_injected"] == pytest.approx(4.987, rel=0.02)
     else:
-        # the crack holds what was injected, less what compression stored and the sides took
-        assert 0.5 < volume["crack_to_injected"] < 1.0
+        # the crack holds what was injected, less what compression stored and the sides
+        # took: 0.857 of it (measured)
+        assert volume["crack_to_injected"] == pytest.approx(0.8566, rel=0.02)
         assert volume["final"]["volume_stored"] > 0.0 and volume["final"]["volume_out"] > 0.0
 
 

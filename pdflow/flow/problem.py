@@ -54,10 +54,10 @@ class FlowProblem:
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
             ownership_ranges=grid.ownership_ranges(), comm=grid.comm)
-        self.mirrored = set(mirror_signs(solid_kinds))
+        mirror = mirror_signs(solid_kinds)
+        self.mirrored = set(mirror)
         self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
-                                     properties.mobility, properties.biot,
-                                     mirror=mirror_signs(solid_kinds),
+                                     properties.mobility, properties.biot, mirror=mirror,
                                      momentum_biot=properties.biot if fractured else None)
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]

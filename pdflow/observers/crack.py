@@ -69,7 +69,7 @@ class Crack(Observer):
         speeds = np.asarray(history.column("tip_speed"))
         fastest = float(speeds.max()) if speeds.size else 0.0
         _, running = self.tracker.running_speed(self.speed_window)
-        running = float(np.nanmax(running, initial=0.0)) if running.size else 0.0
+        running = float(np.max(running[np.isfinite(running)], initial=0.0))
         return {**self.tracker.summary(), "critical_stretch": self.critical_stretch,
                 "tip_speed": {"trailing_window": self.speed_window, "max_trailing": fastest,
                               "max_running": running, "rayleigh_speed": self.rayleigh_speed,

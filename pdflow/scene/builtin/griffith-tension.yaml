@@ -13,9 +13,8 @@ fracture:
   G_c: 1.0
   crack_path: {y: 0.5}
   initial_crack: {y: 0.5, from: -0.05, to: 0.05}
-# the griffith scene's load history (0.6 sigma_c settled by 2 ms, then 1.4 sigma_c more over
-# 10 ms), carried by the whole body: it lags the load by c / omega^2 of its slowest mode, so
-# the verification reads the load the crack feels from its opening
+# the griffith scene's load rate (0.6 sigma_c settled by 2 ms, then 0.14 sigma_c a
+# millisecond), slow enough that the body's lag behind it stays within 2 % of sigma_c
 loads:
   - {type: traction, side: top, value: [0.0, 1.5636e5], ramp: 1.0e-3}
   - {type: traction, side: bottom, value: [0.0, -1.5636e5], ramp: 1.0e-3}

@@ -99,8 +99,11 @@ def build_dynamic(scene, comm):
     if poro is None:
         model, flow_problem = CentralDifference(grid, solid, loads, dt, stages, damping), None
     else:
+        frac = scene["fracture"]
         flow_problem = FlowProblem(grid, poro, flow, scene["boundaries"], dt,
-                                   fractured=scene["fracture"] is not None)
+                                   fractured=frac is not None,
+                                   content_form=frac is not None and
+                                   frac["volume_coupling"] == "conserved")
         model = poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
                                   damping)
     return Simulation(scene, comm, grid, family, model, dt, bound,
@@ -145,7 +148,8 @@ def stable_bound(scene, family, material, poro):
         return stable_step(family, material, surface)
     alpha, storage = poro.biot, poro.storage
     if scene["fracture"] is not None:
-        alpha, storage = stiffest_mix(alpha, storage, 1.0 / scene["flow"]["fluid_bulk_modulus"])
+        alpha, storage = stiffest_mix(alpha, storage, 1.0 / scene["flow"]["fluid_bulk_modulus"],
+                                      scene["fracture"]["volume_coupling"])
     return undrained_stable_step(family, material, alpha, storage, poro.coupling,
                                  surface=surface)
 

@@ -92,7 +92,7 @@ class FracturedPoroelastic(StaggeredPoroelastic):
 
     def advance(self, observe=None):
         with self.stages("Flow assembly"):
-            self.damage_to_flow.update(self.step_index)
+            self.damage_to_flow.update(self.step_index, self.u_previous)
         super().advance(observe)
 
     def state(self):
@@ -133,7 +133,9 @@ class DamageToFlow:
             np.zeros(j.size, dtype=bool)
         self.straddles = np.broadcast_to(straddles[:, None], self.shape)
 
-    def update(self, step_index):
+    def update(self, step_index, u_previous):
+        """New element coefficients from damage and aperture, every ``every`` steps;
+        u_previous: u^{n-1}, for the content form's jump."""
         if step_index % self.every:
             return 0
         g = self.grid.ghost
@@ -147,8 +149,9 @@ class DamageToFlow:
         m = self.flow.matrices
         changed = (storage != m.storage) | (mobility != m.mobility) | (biot != m.biot) | \
             (momentum_biot != m.momentum_biot)
-        return m.update(changed, storage=storage, mobility=mobility, biot=biot,
-                        momentum_biot=momentum_biot)
+        return self.flow.update_elements(changed, u_previous, storage=storage,
+                                         mobility=mobility, biot=biot,
+                                         momentum_biot=momentum_biot)
 
     def state(self):
         """The element coefficients damage has changed and the matrices built from them (in

@@ -167,32 +167,39 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
 # -- the stable step of fractured flow -------------------------------------------------------
 
 def test_the_stable_step_of_fractured_flow_is_that_of_its_stiffest_elements():
-    """In the kgd scene's impermeable rock (alpha = 0) the crack's fluid (alpha_f = 1,
-    s_f = 1/K_w) is what stiffens the solid: the bound is that of alpha = 1, S = 1/K_w, below
-    the drained one; in case 3 the rock's pores are stiffer than the crack's fluid, and the
-    bound is the reservoir's as before."""
+    """In the kgd scene's impermeable rock (alpha = 0) the crack's fluid (alpha_f = 1) is
+    what stiffens the solid. Under the paper's model a fracture element stores s_f = 1/K_w
+    over its area: the bound is that of alpha = 1, S = 1/K_w. Under ``conserved`` it keeps the
+    rock's storage and adds its film's a / (dx K_w), nothing at a closed crack: the bound is
+    that of alpha = 1 on the rock's S, about 1/sqrt(1 + 1/(S E)) of the other. In case 3 the
+    rock's pores are the stiffest under both models, and the bound is the reservoir's."""
     from pdflow.build import material_of, stable_bound
     from pdflow.flow.properties import poro_properties
     from pdflow.peridynamics.family import make_family
     from pdflow.stability import undrained_stable_step, stable_step, surface_factor
 
-    def bound_of(name):
-        scene = load_scene(name, ["grid.dx=0.01"])
+    def bound_of(name, *overrides):
+        scene = load_scene(name, ["grid.dx=0.01", *overrides])
         family = make_family(0.01, 2.0, scene["grid"]["quadrature"])
         material = material_of(scene)
         surface = surface_factor(family, material, scene["boundaries"])
-        return scene, family, material, surface, stable_bound(
-            scene, family, material, poro_properties(scene["flow"]))
+        poro = poro_properties(scene["flow"])
+        return poro, family, material, surface, stable_bound(scene, family, material, poro)
 
-    scene, family, material, surface, bound = bound_of("kgd")
+    poro, family, material, surface, paper = bound_of("kgd", "fracture.volume_coupling=paper")
     fluid = undrained_stable_step(family, material, 1.0, 1.0 / 2.2e9, "fe", surface=surface)
-    assert bound.dt_critical == fluid.dt_critical
-    assert bound.dt_critical < 0.95 * stable_step(family, material, surface).dt_critical
-    scene, family, material, surface, bound = bound_of("forerunning-injection")
-    poro = poro_properties(scene["flow"])
-    reservoir = undrained_stable_step(family, material, poro.biot, poro.storage, "fe",
-                                      surface=surface)
-    assert bound.dt_critical == reservoir.dt_critical
+    assert paper.dt_critical == fluid.dt_critical
+    assert paper.dt_critical < 0.95 * stable_step(family, material, surface).dt_critical
+    poro, family, material, surface, conserved = bound_of("kgd")
+    rock = undrained_stable_step(family, material, 1.0, poro.storage, "fe", surface=surface)
+    assert conserved.dt_critical == rock.dt_critical
+    assert conserved.dt_critical == pytest.approx(0.1163 * paper.dt_critical, rel=1e-3)
+    for coupling in ("paper", "conserved"):
+        poro, family, material, surface, bound = bound_of(
+            "forerunning-injection", f"fracture.volume_coupling={coupling}")
+        reservoir = undrained_stable_step(family, material, poro.biot, poro.storage, "fe",
+                                          surface=surface)
+        assert bound.dt_critical == reservoir.dt_critical
 
 
 # -- in-situ pore pressure and a cavitation floor ------------------------------------------

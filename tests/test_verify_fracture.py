@@ -18,9 +18,9 @@ EXPECTED = {
     "griffith": {"load at the first broken bond": 0.4617, "load at growth by delta": 0.5306},
     "griffith-tension": {"load at the first broken bond": -0.0417,
                          "load at growth by delta": 0.4380},
-    "kgd": {"half-length (broken bonds)": 0.7999, "open length (w > w(0)/10)": 0.2210,
-            "inlet opening": -0.0907, "inlet net pressure": -0.1101,
-            "crack volume / injected": -0.0012},
+    "kgd": {"half-length (broken bonds)": 0.2997, "open length (w > w(0)/10)": 0.0174,
+            "inlet opening": -0.0155, "inlet net pressure": -0.0608,
+            "crack volume / injected": 0.0218},
 }
 TOLERANCE = 0.01
 

@@ -162,6 +162,7 @@ class FlowMatrices:
         else:
             self.coupling = Q1Coupling(da_p, da_u, self.dx, self.mirror, self.element_ranges)
         self.revision = 0
+        self._work = None            # a vector on da_p for the content form's products
         self.assemble()
         for mat, *_ in self._terms.values():
             # From now on a coefficient change may only change values.
@@ -307,10 +308,15 @@ class FlowMatrices:
         names = {"S": self.S, "H": self.H, "Qt": self.Qt, "Qm": self.Qm}
         return {name: mat for name, mat in names.items() if mat is not None}
 
-    def update(self, changed, storage=None, mobility=None, biot=None, momentum_biot=None):
+    def update(self, changed, storage=None, mobility=None, biot=None, momentum_biot=None,
+               content=None):
         """Change the coefficients of the elements marked in ``changed`` (a boolean array
         of ``element_shape``) to the given arrays' values there (None: keep), by adding
         (new - old) K_e of those elements (and of the mirror elements that copy them) only.
+        ``content`` = (p, u, stored, skeleton), for the content form of the flow row: the
+        vectors ``stored`` and ``skeleton`` (on da_p) are overwritten with the change the
+        update makes to each node's fluid content S p + Qt u, (S_new - S_old) p and
+        (Qt_new - Qt_old) u (left as they are when nothing changed).
         Collective; returns the number of changed elements over all ranks (0: nothing was
         done)."""
         if self.S is None:
@@ -321,6 +327,12 @@ class FlowMatrices:
         n_changed = parallel.total(self.da_p.getComm().tompi4py(), int(changed.sum()))
         if n_changed == 0:
             return 0
+        if content is not None:
+            p, u, stored, skeleton = content
+            self.S.mult(p, stored)                               # S_old p
+            old_biot = self.biot.copy()
+            if self.coupling is None:
+                self.Qt.mult(u, skeleton)
         touched = np.flatnonzero(changed.ravel()[self._source])
         for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot),
                             ("momentum_biot", momentum_biot)):
@@ -336,7 +348,24 @@ class FlowMatrices:
         for mat, *_ in self._terms.values():
             mat.assemble()
         self.revision += 1
+        if content is not None:
+            self._content_change(p, u, stored, skeleton, old_biot)
         return n_changed
+
+    def _content_change(self, p, u, stored, skeleton, old_biot):
+        """stored = S_new p - (S_old p, which it holds); skeleton the same for Qt u: the
+        differences of separate products, exactly zero in the rows no change touched."""
+        if self._work is None:
+            self._work = self.S.createVecLeft()
+        self.S.mult(p, self._work)
+        stored.aypx(-1.0, self._work)
+        if self.coupling is None:
+            self.Qt.mult(u, self._work)
+            skeleton.aypx(-1.0, self._work)
+        else:
+            # the coupling is linear in alpha: unchanged elements add exact zeros
+            self.coupling.divergence(u, self.biot - old_biot, skeleton,
+                                     key=("biot change", self.revision))
 
     def release_storage(self):
         """Free S once the solver has built its system from it, for flow whose coefficients
@@ -362,6 +391,8 @@ class FlowMatrices:
     def destroy(self):
         for mat, *_ in self._terms.values():
             mat.destroy()
+        if self._work is not None:
+            self._work.destroy()
         if self.coupling is not None:
             self.coupling.destroy()
 

@@ -4,13 +4,20 @@ of each element (paper section 2.3, Eqs. 2.2.1-2.2.8).
 Element damage is the mean nodal damage of its four corners. With thresholds c1 < c2:
 reservoir where phi_e <= c1, fracture where phi_e >= c2, transition between, with the linear
 indicators chi_r = (c2 - phi)/(c2 - c1), chi_f = (phi - c1)/(c2 - c1) (Eq. 2.2.6) mixing
-the properties: n, alpha, k, s (and the fluid density, here only in the storage). In the
-fracture domain n_f = 1 and alpha_f = 1 for the mixing, the fluid's storage s_f = 1/K_w
-(paper-notes rows 16 and item 9), and the volumetric coupling is removed from the flow
-equation (Eq. 2.2.3): its elements have no Q^T; the momentum row keeps alpha_f = 1 there,
-so the fluid filling the crack pushes its faces apart. The fracture permeability follows the cubic law k_f = a^2 / 12
-(Eq. 2.2.8), or the transmissivity-preserving k_f = a^3 / (12 dx) (paper-notes item 10),
-never below the reservoir's k_r.
+the properties: alpha and k (alpha_f = 1 in the fracture domain). The fracture permeability
+follows the cubic law k_f = a^2 / 12 (Eq. 2.2.8), or the transmissivity-preserving
+k_f = a^3 / (12 dx) (paper-notes item 10), never below the reservoir's k_r.
+
+Two fracture flows (``volume_coupling``):
+- ``paper``, as printed: the storage mixes to the fluid's s_f = 1/K_w over the element's area
+  (n_f = 1; paper-notes row 16 and item 9), and the fracture domain drops the flow row's
+  volumetric term (Eq. 2.2.3) while the momentum row keeps alpha_f = 1, so the fluid filling
+  the crack pushes its faces apart;
+- ``conserved``, the content form (docs/design.md): both rows keep alpha, and the element
+  keeps the rock's storage s_r with the crack's water film on top of it, which holds
+  w / K_w per unit of crack length: s = s_r + chi_f a / (dx K_w). The flow row is the rate
+  of the fluid content s p + alpha eps_v (``ThetaStep``'s content jumps), so a change of
+  domain neither creates nor loses fluid.
 
 Aperture (paper-notes row 15, a reconstruction): for an element straddling the crack line,
 the mean over its two node columns of max(0, u_y above - u_y below); 0 elsewhere.
@@ -69,34 +76,36 @@ def straddling_aperture(u_y_ghosted, j0, i0, shape, g, straddles):
 
 
 def element_properties(phi_e, aperture, props):
-    """(storage, mobility, biot of the flow row, biot of the momentum row) per element.
-
-    The pressure of the fluid filling the crack acts on the skeleton with alpha_f = 1
-    (section 2.3), through the momentum row. Under ``volume_coupling`` "paper" the
-    volumetric term is removed from the flow equation in the fracture domain (Eq. 2.2.3);
-    under "conserved" the flow row keeps the same alpha, so that the two coupling blocks are
-    transposes of each other and the crack's opening is filled by fluid."""
+    """(storage, mobility, biot of the flow row, biot of the momentum row) per element, for
+    the fracture flow ``props.volume_coupling`` names (module docstring)."""
     chi_r, chi_f = indicators(phi_e, props.c1, props.c2)
     k_f = np.maximum(fracture_permeability(aperture, props.permeability_law, props.dx),
                      props.reservoir_permeability)
     permeability = chi_r * props.reservoir_permeability + chi_f * k_f
-    storage = chi_r * props.reservoir_storage + chi_f * props.fluid_storage
     momentum_biot = chi_r * props.reservoir_biot + chi_f * 1.0
     if props.volume_coupling == "conserved":
+        storage = props.reservoir_storage + chi_f * aperture * props.fluid_storage / props.dx
         biot = momentum_biot
     else:
+        storage = chi_r * props.reservoir_storage + chi_f * props.fluid_storage
         biot = np.where(chi_f >= 1.0, 0.0, momentum_biot)
     return storage, permeability / props.viscosity, biot, momentum_biot
 
 
-def stiffest_mix(reservoir_biot, reservoir_storage, fluid_storage, samples=201):
-    """(alpha, s) of the reservoir-to-fracture mix (Eq. 2.2.6 with alpha_f = 1, s_f) whose
+def stiffest_mix(reservoir_biot, reservoir_storage, fluid_storage, volume_coupling="paper",
+                 samples=201):
+    """(alpha, s) of the reservoir-to-fracture mix (Eq. 2.2.6 with alpha_f = 1) whose
     undrained stiffening alpha^2 / s of the explicit step's solid is the largest: the
     reservoir itself, or a fractured element when the fluid in the crack is stiffer than the
-    rock's pores (an impermeable, dry-like rock)."""
+    rock's pores (an impermeable, dry-like rock). Under ``conserved`` a fracture element
+    stores s_r plus its film's a / (dx K_w), least at a closed crack (a = 0): there
+    alpha_f = 1 acts on the rock's storage alone."""
     chi = np.linspace(0.0, 1.0, samples)
     alpha = (1.0 - chi) * reservoir_biot + chi
-    storage = (1.0 - chi) * reservoir_storage + chi * fluid_storage
+    if volume_coupling == "conserved":
+        storage = np.full(chi.shape, reservoir_storage)
+    else:
+        storage = (1.0 - chi) * reservoir_storage + chi * fluid_storage
     k = int(np.argmax(alpha ** 2 / storage))
     if alpha[k] ** 2 / storage[k] <= reservoir_biot ** 2 / reservoir_storage:
         return reservoir_biot, reservoir_storage

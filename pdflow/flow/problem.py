@@ -49,7 +49,8 @@ class FlowProblem:
     check and the solver see. The absolute pressure p0 + excess is what the outputs show and
     what a cavitation floor (``flow.min_pressure``) bounds."""
 
-    def __init__(self, grid, properties, flow_scene, solid_kinds, dt, fractured=False):
+    def __init__(self, grid, properties, flow_scene, solid_kinds, dt, fractured=False,
+                 content_form=False):
         self.grid, self.properties = grid, properties
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
@@ -67,10 +68,15 @@ class FlowProblem:
         self.initial_pressure = flow_scene["initial_pressure"]
         drained = flow_scene["drained_pressure"] - self.initial_pressure
         floor = flow_scene["min_pressure"] - self.initial_pressure
-        solver = ThetaStep if fractured else FrozenThetaStep
-        self.solver = solver(self.matrices, dt, properties.theta, dirichlet_rows=rows,
-                             dirichlet_values=drained,
-                             floor=floor if np.isfinite(floor) else None)
+        floor = floor if np.isfinite(floor) else None
+        if fractured:
+            self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
+                                    dirichlet_values=drained, floor=floor,
+                                    content_form=content_form)
+        else:
+            self.solver = FrozenThetaStep(self.matrices, dt, properties.theta,
+                                          dirichlet_rows=rows, dirichlet_values=drained,
+                                          floor=floor)
         self.p = self.da.createGlobalVec()
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, drained))
@@ -124,6 +130,19 @@ class FlowProblem:
             self.grid.scalar_array(self.skeleton)[...] = skeleton
         return self.solver.step(self.p, self.source_vector(t), u_now, u_previous,
                                 skeleton=None if skeleton is None else self.skeleton)
+
+    def update_elements(self, changed, u_previous, **coefficients):
+        """Give the elements marked in ``changed`` new coefficients (FlowMatrices.update);
+        under the content form the next step pays the content this changes, with
+        p^n and u^{n-1} (``u_previous``). Returns the number of changed elements."""
+        solver = self.solver
+        content = None
+        if solver.content_stored is not None:
+            content = (self.p, u_previous, solver.content_stored, solver.content_skeleton)
+        n = self.matrices.update(changed, content=content, **coefficients)
+        if n and content is not None:
+            solver.content_changed()
+        return n
 
     def pressure(self):
         """Owned excess pressure p - p0 as a [j, i] view."""

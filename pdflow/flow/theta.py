@@ -24,6 +24,16 @@ The system is divided by the mean diagonal of A: in SI units the entries of A ar
 (ICC, ILU), and a scalar factor changes no CG iterate.  The prescribed rows get the
 diagonal 1, so they neither dominate nor vanish in the residual.
 
+The content form (``content_form=True``, the ``conserved`` fracture flow): the flow row is the
+rate of each node's fluid content Z = S p + Q^T u, with the coefficients of the step it is
+written in, so a step whose coefficients changed from S', Q' to S, Q also pays the jump
+
+    (S - S') p^n + (Q^T - Q'^T) u^{n-1}
+
+(``FlowMatrices.update`` with ``content``, handed to ``content_changed``) on its right-hand
+side: summed over the steps, the fluid taken is the content at the end, whatever the
+domains the elements passed through (docs/design.md).
+
 The KSP (prefix ``flow_``) takes its options from PETSc's options database, where the
 build step put pdflow's defaults and the scene's choices (``solver_options``).
 """
@@ -61,11 +71,19 @@ class ThetaStep:
     dirichlet_values  their pressures [Pa], scalar or one per row
     floor             a cavitation floor [Pa] the pressure is raised to after each solve
                       where it falls below (None: none)
+    content_form      the flow row is the rate of the fluid content (module docstring):
+                      ``content_stored`` and ``content_skeleton`` receive a coefficient
+                      change's jumps, and ``content_changed`` says they hold one
     """
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None):
+                 floor=None, content_form=False):
         self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor)
+        self.content_stored = self.content_skeleton = None
+        self._jump_pending = False
+        if content_form:
+            self.content_stored = matrices.S.createVecLeft()
+            self.content_skeleton = matrices.S.createVecLeft()
         self._assemble_system()
         self.ledger.read(matrices.S, matrices.H)
         self._read_stencil()
@@ -119,6 +137,12 @@ class ThetaStep:
             self.multigrid.update(self.A)
         ksp.setFromOptions()
         return ksp
+
+    def content_changed(self):
+        """``content_stored`` and ``content_skeleton`` hold the jump of a coefficient change
+        (FlowMatrices.update's ``content``): the next step pays it, and the ledger books it."""
+        self.ledger.record_content_change(self.content_stored, self.content_skeleton)
+        self._jump_pending = True
 
     def set_dirichlet_values(self, values):
         """Set the prescribed pressures g on the rows given at construction."""
@@ -206,6 +230,10 @@ class ThetaStep:
         coupled = skeleton is not None or u_now is not None
         if coupled:
             rhs.axpy(-self._scale, work)
+        if self._jump_pending:
+            rhs.axpy(-self._scale, self.content_stored)
+            rhs.axpy(-self._scale, self.content_skeleton)
+            self._jump_pending = False
         self.ledger.record_rhs(dt, work if coupled else None, q)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
@@ -271,8 +299,10 @@ class ThetaStep:
             self.A.destroy()
         if self.multigrid is not None:
             self.multigrid.destroy()
-        for v in (self._rhs, self._work, self._du, self.p_previous):
-            v.destroy()
+        for v in (self._rhs, self._work, self._du, self.p_previous, self.content_stored,
+                  self.content_skeleton):
+            if v is not None:
+                v.destroy()
         self.ledger.destroy()
 
 

@@ -16,7 +16,11 @@ through the prescribed (drained) nodes, whose rows are not solved. Per step this
     out       -b^n = -sum over the prescribed rows of the step's residual
               S dp + Q^T du + dt H p_theta - dt q there
 
-so that injected - stored - skeleton - out is the free rows' residual: the KSP's, to its
+and under the content form (``ThetaStep``) a coefficient change's jump adds (S - S') p^n to
+stored and (Q^T - Q'^T) u^{n-1} to skeleton (``record_content_change``), so that stored is
+1^T S p and skeleton 1^T Q^T u at every step: the fluid's compression and the skeleton's
+(and crack's) volume taken by fluid, with the coefficients of the step. Thus
+injected - stored - skeleton - out is the free rows' residual: the KSP's, to its
 tolerance. Under a cavitation floor (``record_cavitation``) the pressure the solve gave is
 raised to the floor where it fell below: the volume that takes, (S 1) . (p_floor - p), is the
 vapour's, ``cavitated``, and joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
@@ -41,6 +45,7 @@ class VolumeLedger:
         self.theta = float(theta)
         self.local = np.zeros(len(TERMS))
         self._residual = np.zeros(len(local_rows))    # the prescribed rows' residual so far
+        self._jump = np.zeros(len(local_rows))        # their share of a content jump
         self.row_sums = self.S_rows = self.H_rows = self.columns = self._b = None
 
     def read(self, S, H):
@@ -59,9 +64,18 @@ class VolumeLedger:
         if self._b is None:
             self._b = self.S_rows.createVecLeft()
 
+    def record_content_change(self, stored, skeleton):
+        """A coefficient change's content jumps (S - S') p^n and (Q^T - Q'^T) u^{n-1}, paid by
+        the next step."""
+        for term, vec in ((1, stored), (2, skeleton)):
+            values = vec.getArray(readonly=True)
+            self.local[term] += float(values.sum())
+            self._jump += values[self.local_rows]
+
     def record_rhs(self, dt, divergence, q):
         """The step's Q^T (u^n - u^{n-1}) (or None) and nodal sources (or None)."""
-        self._residual[:] = 0.0
+        self._residual[:] = self._jump
+        self._jump[:] = 0.0
         if divergence is not None:
             d = divergence.getArray(readonly=True)
             self.local[2] += float(d.sum())

@@ -9,8 +9,9 @@ flow rows the KSP solved: it checks the discretisation, to the solver's toleranc
 said in ``results.fluid_volume.model``: under the paper's Eq. 2.2.3 the fracture elements
 drop the volumetric term, so the opening of a fully fractured element is in no term, and
 the crack may open without being filled (its volume is then not part of ``skeleton``, and
-``crack_to_injected`` shows the gap); under ``conserved`` the crack's opening is in
-``skeleton`` with the momentum row's alpha.
+``crack_to_injected`` shows the gap); under ``conserved`` (the content form) ``skeleton`` is
+1^T Q^T u and ``stored`` 1^T S p at every step, the crack's opening and the fluid's
+compression.
 """
 
 import numpy as np
@@ -24,8 +25,10 @@ MODELS = {
     "paper": "fracture elements (chi_f = 1) drop the volumetric term (Eq. 2.2.3) while the "
              "momentum row keeps alpha_f = 1: the crack's opening there enters no term of the "
              "balance, which holds without it",
-    "conserved": "every element's flow row keeps the momentum row's alpha: the crack's "
-                 "opening is part of volume_skeleton",
+    "conserved": "the flow row is the rate of each node's fluid content S p + Q^T u with "
+                 "the momentum row's alpha, a change of domain paying the content it "
+                 "changes: volume_skeleton is the crack's opening (and the rock's volume "
+                 "change where alpha > 0), volume_stored the fluid's compression",
     "unfractured": "no fracture: the skeleton term is the whole volume change of the solid",
 }
 

@@ -203,8 +203,10 @@ FRACTURE = Section({
     "volume_coupling": Choice(("paper", "conserved"), default="paper",
                               doc="paper: fracture elements drop the flow row's volumetric "
                                   "term (Eq. 2.2.3) while the momentum row keeps alpha_f = "
-                                  "1; conserved: the flow row keeps the momentum row's alpha "
-                                  "everywhere, so the crack's opening is paid for by fluid"),
+                                  "1; conserved: the flow row is the rate of the fluid "
+                                  "content s p + alpha eps_v with the momentum row's alpha "
+                                  "and the crack's film storage a / (dx K_w) over the "
+                                  "rock's, so the crack's opening is paid for by fluid"),
     "flow_update_every": Number(default=1, unit="steps", low=1, integer=True,
                                 doc="how often the fractured elements' properties follow "
                                     "damage and aperture"),

@@ -1,0 +1,133 @@
+"""The content form of the flow row (the ``conserved`` fracture flow): a coefficient change
+pays the fluid content it changes, so the fluid taken is the content at the end whatever the
+domains an element passed through; the aperture storage of a fracture element."""
+
+import numpy as np
+import pytest
+from petsc4py import PETSc  # conftest has called petsc4py.init
+
+import mpi_flow_diffusion as problems
+from pdflow.flow import domains
+from pdflow.flow.assembly import FlowMatrices, add_point_source, owned_nodes
+from pdflow.flow.theta import ThetaStep
+from test_flow_assembly import DX, NX, NY, dense, element_fields
+
+
+def random_vector(vec, seed, scale):
+    with vec as a:
+        a[:] = scale * np.random.default_rng(seed).uniform(-1.0, 1.0, a.size)
+    return vec
+
+
+@pytest.mark.parametrize("assembled", [True, False])
+@pytest.mark.parametrize("mirror", [None, {"left": (-1.0, 1.0), "bottom": (1.0, -1.0)}])
+def test_an_update_reports_the_change_of_every_nodes_content(assembled, mirror):
+    """stored = (S_new - S_old) p and skeleton = (Qt_new - Qt_old) u, against the dense
+    matrices before and after, for the assembled and the matrix-free coupling."""
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    flow = FlowMatrices(da_p, da_u, DX, *element_fields(), mirror=mirror,
+                        assembled_coupling=True)
+    subject = flow if assembled else FlowMatrices(da_p, da_u, DX, *element_fields(),
+                                                  mirror=mirror)
+    p = random_vector(flow.S.createVecRight(), 1, 1e5)
+    u = random_vector(da_u.createGlobalVec(), 2, 1e-5)
+    S_old, Qt_old = dense(flow.S), dense(flow.Qt)
+    s_new, _, a_new = element_fields(seed=3)
+    changed = np.random.default_rng(4).random(flow.element_shape) < 0.3
+    stored, skeleton = flow.S.createVecLeft(), flow.S.createVecLeft()
+    if not assembled:
+        flow.update(changed, storage=s_new, biot=a_new)     # the reference's matrices
+    n = subject.update(changed, storage=s_new, biot=a_new,
+                       content=(p, u, stored, skeleton))
+    assert n == changed.sum()
+    S_new, Qt_new = dense(flow.S), dense(flow.Qt)
+    expected_stored = (S_new - S_old) @ p.getArray()
+    expected_skeleton = (Qt_new - Qt_old) @ u.getArray()
+    scale_s = np.abs(S_old @ p.getArray()).max()
+    scale_q = np.abs(Qt_old @ u.getArray()).max()
+    print(f"stored jump {np.abs(expected_stored).max():.3e} of content {scale_s:.3e}, "
+          f"skeleton jump {np.abs(expected_skeleton).max():.3e} of {scale_q:.3e}")
+    assert np.abs(expected_skeleton).max() > 0.1 * scale_q
+    np.testing.assert_allclose(stored.getArray(), expected_stored, rtol=0, atol=1e-13 * scale_s)
+    np.testing.assert_allclose(skeleton.getArray(), expected_skeleton, rtol=0,
+                               atol=1e-13 * scale_q)
+    # nodes no changed element touches get exact zeros
+    touched = np.zeros((NY, NX), bool)
+    for di, dj in ((0, 0), (1, 0), (1, 1), (0, 1)):
+        touched[dj:NY - 1 + dj, di:NX - 1 + di] |= changed
+    if mirror is None:
+        assert np.all(stored.getArray()[~touched.ravel()] == 0.0)
+        assert np.all(skeleton.getArray()[~touched.ravel()] == 0.0)
+
+
+def opened_crack(content_form):
+    """An impermeable box, alpha = 0, a band of elements opened by w (the nodes above it
+    move up), then turned to alpha = 1 with no further motion, a source on throughout: the
+    pressure after two steps, the solver and the matrices."""
+    w, dt, rate = 1e-6, 1e-3, 1e-9
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    flow = FlowMatrices(da_p, da_u, DX, 1e-9, 1e-12, 0.0)
+    solver = ThetaStep(flow, dt, 1.0, content_form=content_form)
+    p, q = da_p.createGlobalVec(), da_p.createGlobalVec()
+    add_point_source(q, da_p, DX, (0.0, 0.0), (0.045, 0.035), rate, "nearest")
+    u0, u1 = da_u.createGlobalVec(), da_u.createGlobalVec()
+    _, j = owned_nodes(da_u)
+    problems.set_nodal(da_u, u1, np.stack([0.0 * j, np.where(j >= 4, w, 0.0)], -1))
+    solver.step(p, q, u1, u0)
+    band = flow.element_grid()[1] == 3
+    content = None if not content_form else (p, u1, solver.content_stored,
+                                             solver.content_skeleton)
+    if flow.update(band, biot=1.0, content=content) and content_form:
+        solver.content_changed()
+    solver.step(p, q, u1, u1)
+    return p, u1, solver, flow, 2 * dt * rate
+
+
+def content_of(flow, p, u):
+    """1^T S p and 1^T Qt u."""
+    s_p, qt_u = flow.S.createVecLeft(), flow.S.createVecLeft()
+    flow.S.mult(p, s_p)
+    flow.divergence(u, qt_u)
+    return s_p.sum(), qt_u.sum()
+
+
+def test_a_crack_opened_before_it_holds_fluid_is_paid_for_when_it_does():
+    """Content form: the fluid content S p + Qt u at the end is the injected volume, and
+    the ledger's stored and skeleton terms are its two parts. The increment form (the
+    flow row S dp + Qt du) loses exactly the opening made while alpha was 0."""
+    p, u, solver, flow, injected = opened_crack(content_form=True)
+    stored, skeleton = content_of(flow, p, u)
+    opening = 1e-6 * (NX - 1) * DX
+    print(f"content form: stored {stored:.6e}, skeleton {skeleton:.6e} (opening "
+          f"{opening:.6e}), injected {injected:.6e}")
+    assert skeleton == pytest.approx(opening, rel=1e-12)
+    assert stored + skeleton == pytest.approx(injected, rel=1e-9)
+    terms = solver.ledger.local
+    assert terms[0] == pytest.approx(injected, rel=1e-12)
+    assert terms[1] == pytest.approx(stored, rel=1e-9)
+    assert terms[2] == pytest.approx(skeleton, rel=1e-12)
+
+    p, u, solver, flow, injected = opened_crack(content_form=False)
+    stored, skeleton = content_of(flow, p, u)
+    print(f"increment form: stored {stored:.6e} + skeleton {skeleton:.6e} - injected "
+          f"= {stored + skeleton - injected:.6e}")
+    assert stored == pytest.approx(injected, rel=1e-9)
+    assert stored + skeleton - injected == pytest.approx(opening, rel=1e-6)
+
+
+def test_a_fracture_element_stores_its_film_over_the_rocks_storage():
+    props = domains.FractureFlow(c1=0.25, c2=0.35, permeability_law="transmissivity",
+                                 reservoir_permeability=1e-20, reservoir_biot=0.0,
+                                 reservoir_storage=1e-12, fluid_storage=1 / 2.2e9,
+                                 viscosity=1e-3, dx=0.0025, volume_coupling="conserved")
+    phi = np.array([0.0, 0.30, 0.40, 0.40])
+    aperture = np.array([1e-4, 1e-4, 1e-4, 0.0])
+    storage, _, biot, momentum_biot = domains.element_properties(phi, aperture, props)
+    film = 1e-4 / (0.0025 * 2.2e9)
+    np.testing.assert_allclose(storage, [1e-12, 1e-12 + 0.5 * film, 1e-12 + film, 1e-12],
+                               rtol=1e-14)
+    np.testing.assert_array_equal(biot, [0.0, 0.5, 1.0, 1.0])
+    np.testing.assert_array_equal(biot, momentum_biot)
+    # a closed crack is the stiffest element: alpha_f = 1 on the rock's storage
+    assert domains.stiffest_mix(0.0, 1e-12, 1 / 2.2e9, "conserved") == (1.0, 1e-12)
+    assert domains.stiffest_mix(0.0, 1e-12, 1 / 2.2e9, "paper") == (1.0, 1 / 2.2e9)

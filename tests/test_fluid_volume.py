@@ -164,6 +164,36 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
     assert histories[1]["broken_bonds"][-1] > 0
 
 
+# -- every coupling on a fracturing scene ---------------------------------------------------
+
+KGD_COARSE = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("coupling", ["fe", "pd", "pd-symmetric"])
+@pytest.mark.parametrize("volume_coupling", ["paper", "conserved"])
+def test_no_coupling_drops_the_crack_fluid_silently(pdflow, tmp_path, coupling,
+                                                    volume_coupling):
+    """kgd at 2 cm, 3 ms under each pair: the FE coupling opens the crack with the fluid
+    (paper: 7.85 times what was injected, the opening unpaid; conserved: 1.079 times, the
+    fluid paying the opening less the rock's compression inside the fracture elements, whose
+    alpha_f = 1 counts it; measured); the PD readings, whose Eq. 2.14 cannot load a crack's
+    faces, are refused (exit 2), not run with the crack fluid ignored."""
+    result = pdflow(["run", "kgd", "-o", tmp_path, *sum((["--set", o] for o in KGD_COARSE), []),
+                     "--set", f"flow.coupling={coupling}",
+                     "--set", f"fracture.volume_coupling={volume_coupling}"])
+    if coupling != "fe":
+        assert result.returncode == 2, result.stderr
+        assert f"flow.coupling = {coupling} cannot carry a crack's fluid" in result.stderr
+        assert not tmp_path.exists() or not any(tmp_path.iterdir())
+        return
+    assert result.returncode == 0, result.stderr
+    ratio = read_summary(tmp_path)["results"]["fluid_volume"]["crack_to_injected"]
+    print(f"{coupling} x {volume_coupling}: crack / injected {ratio:.4f}")
+    expected = {"paper": 7.855, "conserved": 1.0792}[volume_coupling]
+    assert ratio == pytest.approx(expected, rel=0.002)
+
+
 # -- the stable step of fractured flow -------------------------------------------------------
 
 def test_the_stable_step_of_fractured_flow_is_that_of_its_stiffest_elements():

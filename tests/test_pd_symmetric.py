@@ -2,7 +2,8 @@
 in the momentum row and its transpose, alpha A d(theta), in the flow row. Its undrained
 symbol has no negative stiffness (the plain pd reading has), its nodal areas are the Q1
 mass's, and it solves the consolidation column as the FE coupling does, on any number of
-ranks."""
+ranks. A scene that can fracture refuses it (tests/test_fluid_volume.py): Eq. 2.14 acts
+through intact bonds only."""
 
 import numpy as np
 import pytest
@@ -76,20 +77,18 @@ def test_consolidation_under_the_symmetric_pd_coupling(pdflow, tmp_path):
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_symmetric_pd_coupling_is_the_same_on_1_2_and_3_ranks(pdflow, tmp_path):
-    """The saturated forerunning case, coarse and short: crack and pressure histories."""
+    """The consolidation column, short: probes and volume histories, to the KSP tolerance as
+    for the FE coupling (test_consolidation: block Jacobi's iterates differ by rank)."""
     runs = {}
     for ranks in (1, 2, 3):
         out = tmp_path / f"n{ranks}"
-        result = pdflow(["run", "forerunning-saturated", "-o", out,
-                         "--set", "grid.dx=0.01", "--set", "time.dt=auto",
-                         "--set", "flow.coupling=pd-symmetric", "--set", "time.t_end=1e-4",
-                         "--set", "output.times=[1e-4]", "--set", "output.damage_map_times=[]",
-                         "--set", "output.pressure_map_times=[]"], ranks=ranks)
+        result = pdflow(["run", "consolidation", "-o", out, "--set", "time.t_end=3e-3",
+                         "--set", "flow.coupling=pd-symmetric", "--set", "output.times=[]"],
+                        ranks=ranks)
         assert result.returncode == 0, result.stderr
         runs[ranks] = history(out)
-    assert runs[1]["crack_length"][-1] > 0.1           # the crack ran
-    for key in ("crack_length", "broken_bonds", "volume_skeleton"):
+    for key in ("u_top", "p_bottom", "volume_skeleton"):
         scale = np.abs(runs[1][key]).max()
         assert scale > 0.0, key
         for ranks in (2, 3):
-            assert np.abs(runs[ranks][key] - runs[1][key]).max() <= 1e-9 * scale, key
+            assert np.abs(runs[ranks][key] - runs[1][key]).max() < 1e-8 * scale, key

@@ -79,8 +79,6 @@ class ThetaStep:
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
                  floor=None, content_form=False):
         self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor)
-        self.content_stored = self.content_skeleton = None
-        self._jump_pending = False
         if content_form:
             self.content_stored = matrices.S.createVecLeft()
             self.content_skeleton = matrices.S.createVecLeft()
@@ -121,6 +119,8 @@ class ThetaStep:
             self.multigrid = FlowMultigrid(
                 matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]))
         self._built_revision = None
+        self.content_stored = self.content_skeleton = None
+        self._jump_pending = False
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
 

@@ -194,6 +194,13 @@ def check_fracture(scene):
     if fracture["crack_path"] is None and fracture["initial_crack"] is None:
         raise SceneError("fracture needs a crack_path or an initial_crack: the crack length "
                          "is measured along that line")
+    flow = scene["flow"]
+    if flow is not None and flow["coupling"] != "fe":
+        raise SceneError(f"flow.coupling = {flow['coupling']} cannot carry a crack's fluid: the "
+                         "PD pressure term (Eq. 2.14) acts through intact bonds only, so the "
+                         "fluid in a crack would not load its faces (alpha_f = 1 and "
+                         "fracture.volume_coupling would be ignored); with a fracture section "
+                         "use flow.coupling = fe")
 
 
 def check_loads(scene):

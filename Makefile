@@ -8,9 +8,6 @@ SCENE ?=
 # Open MPI refuses to run as root without these (CI and these machines run as root).
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
-# One BLAS thread per MPI rank: threaded BLAS halves the speed of 2 ranks on 2 cores.
-export OPENBLAS_NUM_THREADS := 1
-export OMP_NUM_THREADS := 1
 
 .PHONY: setup run test test-fast doctor clean
 setup:

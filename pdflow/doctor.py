@@ -49,6 +49,8 @@ def versions_and_problems():
                             "scale); install an MPI build of h5py for parallel output")
     except ImportError:
         problems.append("h5py is not importable")
+    from pdflow import threads
+    lines += threads.report()
     from pdflow.flow import stencil
     from pdflow.peridynamics.kernels import osb_fast
     for label, module, fallback in (("PD kernel", osb_fast, "numpy reference (about 10x slower)"),

@@ -22,7 +22,8 @@ if __name__ == "__main__":
 from petsc4py import PETSc  # noqa: E402
 
 from pdflow.flow.assembly import (  # noqa: E402
-    FlowMatrices, add_point_source, add_side_flux, owned_element_ranges, owned_nodes, side_nodes)
+    FlowMatrices, owned_element_ranges, owned_nodes, side_nodes)
+from pdflow.flow.loads import add_point_source, add_side_flux  # noqa: E402
 from pdflow.flow.solver_options import install_flow_options  # noqa: E402
 from pdflow.flow.theta import ThetaStep  # noqa: E402
 

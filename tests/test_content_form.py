@@ -8,7 +8,8 @@ from petsc4py import PETSc  # conftest has called petsc4py.init
 
 import mpi_flow_diffusion as problems
 from pdflow.flow import domains
-from pdflow.flow.assembly import FlowMatrices, add_point_source, owned_nodes
+from pdflow.flow.assembly import FlowMatrices, owned_nodes
+from pdflow.flow.loads import add_point_source
 from pdflow.flow.theta import ThetaStep
 from test_flow_assembly import DX, NX, NY, dense, element_fields
 

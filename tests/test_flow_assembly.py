@@ -1,4 +1,5 @@
-"""Global flow matrices, loads and the theta step (pdflow.flow.assembly, pdflow.flow.theta)."""
+"""Global flow matrices, loads and the theta step (pdflow.flow.assembly, pdflow.flow.loads,
+pdflow.flow.theta)."""
 
 import json
 import pathlib
@@ -11,8 +12,8 @@ from petsc4py import PETSc  # conftest has called petsc4py.init
 
 import mpi_flow_diffusion as problems
 from conftest import mpi_env
-from pdflow.flow.assembly import (
-    FlowMatrices, add_point_source, add_side_flux, owned_nodes, side_nodes)
+from pdflow.flow.assembly import FlowMatrices, owned_nodes, side_nodes
+from pdflow.flow.loads import add_point_source, add_side_flux
 from pdflow.flow.theta import FlowSolveError, ThetaStep
 
 NX, NY, DX = 9, 7, 0.01

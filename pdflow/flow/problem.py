@@ -10,7 +10,8 @@ import numpy as np
 from petsc4py import PETSc
 
 from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
-from pdflow.flow.assembly import FlowMatrices, add_point_source, side_nodes
+from pdflow.flow.assembly import FlowMatrices, side_nodes
+from pdflow.flow.loads import add_point_source
 from pdflow.flow.theta import FrozenThetaStep, ThetaStep
 from pdflow.loads import mean_ramp_factor
 

@@ -9,7 +9,9 @@ that the stencil of each Galerkin coarse operator of a heterogeneous flow system
 as the AIJ matrix does (P^T A P must stay within the 3 x 3 pattern the stencil reads). These
 grids are far below STENCIL_MIN_NODES, so the multigrid is built with stencils on every
 coarse level above the coarsest; the same check is then run once more after one stencil
-weight (on the last rank) is changed, which it must detect.
+weight (on the last rank) is changed, which it must detect. Then a flow system under
+multigrid takes random coefficient changes incrementally (``ThetaStep._apply_change``): its
+A, coarse operators and stencils against a rebuild.
 Writes the level sizes, the number of coarse levels with a stencil and the largest errors
 of each case to OUT.json.
 """
@@ -48,7 +50,7 @@ def fill(da, positions):
 def check(sizes, proc_sizes):
     da = PETSc.DMDA().create(dim=2, sizes=sizes, dof=1, stencil_width=1,
                              stencil_type="box", proc_sizes=proc_sizes)
-    levels, interpolations, positions = hierarchy(da)
+    levels, interpolations, positions, _ = hierarchy(da)
     errors = []
     for l, P in enumerate(interpolations, start=1):
         coarse, fine = fill(levels[l - 1], positions[l - 1]), fill(levels[l], positions[l])
@@ -109,6 +111,59 @@ def stencil_error(multigrid):
     return worst
 
 
+UPDATES = 6
+
+
+def incremental_system(sizes, proc_sizes, dx=0.01):
+    """{a: the incrementally updated A against a rebuilt one, coarse: the same for the
+    coarse operators, stencils: the stencils' products against their AIJ matrices} as the
+    largest relative differences, after UPDATES random changes of storage and mobility (the
+    mirror side's elements and the prescribed side's among them) applied by a ThetaStep
+    under multigrid with stencils on every level; None where a rank would own fewer than
+    two node rows."""
+    if any(n // p < 2 for n, p in zip(sizes, proc_sizes)):
+        return None
+    options = PETSc.Options("flow_")
+    options["pc_type"], options["mg_stencil_min_nodes"] = "mg", "0"
+    da_p, da_u = create_dmdas(*sizes, proc_sizes=proc_sizes)
+    (i0, i1), (j0, j1) = owned_element_ranges(da_p)
+    ie, je = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
+    flow = FlowMatrices(da_p, da_u, dx, 1e-9 * (1.0 + 0.5 * np.sin(ie + 2.0 * je)),
+                        1e-10 * (1.0 + 0.9 * np.cos(3.0 * ie - je)), 1.0,
+                        mirror={"left": (-1.0, 1.0)})
+    step = ThetaStep(flow, 0.05, 0.5, dirichlet_rows=side_nodes(da_p, "right"))
+    del options["pc_type"], options["mg_stencil_min_nodes"]
+    rng = np.random.default_rng(7 + 100 * PETSc.COMM_WORLD.getRank())
+    for _ in range(UPDATES):
+        changed = rng.random(flow.element_shape) < 0.2
+        flow.update(changed, storage=1e-9 * rng.uniform(0.5, 2.0, changed.shape),
+                    mobility=1e-10 * 10.0 ** rng.uniform(-1.0, 4.0, changed.shape))
+        step._build_system()
+    operators = [step.A] + step.multigrid.coarse_operators
+    kept = [op.copy() for op in operators]
+    stencils = stencil_error(step.multigrid)
+    x, expected, result = step.A.createVecRight(), step.A.createVecLeft(), \
+        step.A.createVecLeft()
+    x.setRandom()
+    step.A.mult(x, expected)
+    step.stencil.mult(x, result)
+    result.axpy(-1.0, expected)
+    stencils = max(stencils, result.norm(PETSc.NormType.INFINITY) /
+                   expected.norm(PETSc.NormType.INFINITY))
+    step._built_revision = None                       # a full rebuild
+    step._build_system()
+    errors = []
+    for old, new in zip(kept, operators):
+        old.axpy(-1.0, new)
+        errors.append(old.norm(PETSc.NormType.INFINITY) / new.norm(PETSc.NormType.INFINITY))
+        old.destroy()
+    for vec in (x, expected, result):
+        vec.destroy()
+    step.destroy()
+    flow.destroy()
+    return {"a": errors[0], "coarse": max(errors[1:], default=0.0), "stencils": stencils}
+
+
 def main(out):
     comm = PETSc.COMM_WORLD
     size = comm.getSize()
@@ -116,6 +171,8 @@ def main(out):
     for name, sizes in CASES.items():
         for layout in ((size, 1), (1, size)):
             report["results"][f"{name} ranks {layout}"] = check(sizes, layout)
+            report["results"][f"{name} ranks {layout}"]["incremental"] = \
+                incremental_system(sizes, layout)
     if comm.getRank() == 0:
         with open(out, "w") as f:
             json.dump(report, f, indent=1)

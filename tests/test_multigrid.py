@@ -110,6 +110,29 @@ def test_the_coarse_stencil_check_detects_a_wrong_weight(multigrid_report, n):
     assert checked >= 3
 
 
+@pytest.mark.slow
+@pytest.mark.mpi
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_an_incremental_update_gives_the_rebuilt_system(multigrid_report, n):
+    """After six random changes of a fifth of the elements (the mirror side's and the
+    prescribed side's among them), the system, every coarse operator and every stencil that
+    the changes were added to equal a rebuild from the coefficients to rounding."""
+    if not multigrid_report(n)["compiled"]:
+        pytest.skip("the compiled Q1 kernel is not built: the multigrid has no stencils")
+    checked = 0
+    for case, result in multigrid_report(n)["results"].items():
+        errors = result["incremental"]
+        if errors is None:
+            assert case.startswith("column 3x70 ranks (")
+            continue
+        print(f"-n {n} {case}: A {errors['a']:.1e}, coarse {errors['coarse']:.1e}, "
+              f"stencils {errors['stencils']:.1e}")
+        assert errors["a"] < 1e-13 and errors["coarse"] < 1e-13, case
+        assert errors["stencils"] < 1e-13, case
+        checked += 1
+    assert checked == (4 if n == 1 else 7)
+
+
 # Two preconditioners stop at different iterates: compared at a tolerance below the
 # difference asserted, each within ~1e-12 of the exact solution of its steps.
 TIGHT = ("-flow_ksp_rtol", "1e-13")

@@ -16,6 +16,8 @@ The nonzero pattern is that of the Q1 stencil, preallocated exactly and frozen a
 first assembly, so that coefficient changes are pure value updates.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 from petsc4py import PETSc
 
@@ -101,6 +103,17 @@ def _q1_matrix(da_p, column_dof):
     return mat
 
 
+@dataclass(frozen=True)
+class ElementChange:
+    """What an update changed: at ``revision``, the owned and mirror ``elements`` (indices
+    of FlowMatrices' element list) and their coefficients' changes ``storage`` and
+    ``mobility`` (zeros if that coefficient was kept), one a changed element."""
+    revision: int
+    elements: np.ndarray
+    storage: np.ndarray
+    mobility: np.ndarray
+
+
 class FlowMatrices:
     """S, H and Qt = Q^T of Eq. (3.1.1), assembled from per-element coefficients.
 
@@ -162,6 +175,7 @@ class FlowMatrices:
         else:
             self.coupling = Q1Coupling(da_p, da_u, self.dx, self.mirror, self.element_ranges)
         self.revision = 0
+        self.change = None           # the last update (``ElementChange``)
         self._work = None            # a vector on da_p for the content form's products
         self.assemble()
         for mat, *_ in self._terms.values():
@@ -334,23 +348,38 @@ class FlowMatrices:
             if self.coupling is None:
                 self.Qt.mult(u, skeleton)
         touched = np.flatnonzero(changed.ravel()[self._source])
+        differences = {}
         for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot),
                             ("momentum_biot", momentum_biot)):
             if value is None:
                 continue
             old, new = getattr(self, name), self._coefficient(value)
             if name in self._terms:
-                difference = (new - old).ravel()[self._source]
-                self._add(name, touched, difference[touched])
+                differences[name] = (new - old).ravel()[self._source][touched]
+                self._add(name, touched, differences[name])
             old[changed] = new[changed]
         # Every rank assembles every matrix: assembly is collective, and a rank's changed
         # elements add to rows that other ranks own.
         for mat, *_ in self._terms.values():
             mat.assemble()
         self.revision += 1
+        zero = np.zeros(touched.size)
+        self.change = ElementChange(self.revision, touched, differences.get("storage", zero),
+                                    differences.get("mobility", zero))
         if content is not None:
             self._content_change(p, u, stored, skeleton, old_biot)
         return n_changed
+
+    def change_blocks(self, mobility_weight):
+        """The last update's change of S + mobility_weight H element by element: (PETSc rows,
+        -1 for a mirror element's corners beyond its side; PETSc columns; values (m, 4, 4),
+        [a, b] the entry of corner a's row and corner b's column)."""
+        change = self.change
+        rows, cols, _ = self._element_block("storage", change.elements)
+        (_, storage, _), (_, mobility, _) = self._terms["storage"], self._terms["mobility"]
+        values = change.storage[:, None, None] * storage[None] + \
+            (mobility_weight * change.mobility)[:, None, None] * mobility[None]
+        return rows, cols, values
 
     def _content_change(self, p, u, stored, skeleton, old_biot):
         """stored = S_new p - (S_old p, which it holds); skeleton the same for Qt u: the

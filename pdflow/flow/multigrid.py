@@ -23,7 +23,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from .assembly import global_indices
-from .operator import StencilOperator
+from .operator import ElementBlocks, StencilOperator
 from .stencil import LIBRARY
 
 # An axis stops coarsening when it would have fewer nodes than MIN_NODES, or a rank would
@@ -127,8 +127,9 @@ def interpolation(fine, coarse, axes, positions):
 
 def hierarchy(da):
     """(DMDAs from coarsest to finest, interpolations P_l from level l - 1 to l, node
-    positions along x and y of each level in fine-grid cells, coarsest first)."""
-    levels, operators = [da], []
+    positions along x and y of each level in fine-grid cells, and the 1D rules of each P_l
+    along x and y (``interpolation_1d`` of its finer level's nodes), coarsest first)."""
+    levels, operators, rules = [da], [], []
     positions = [[np.arange(n, dtype=float) for n in da.getSizes()]]
     while True:
         step = coarsen(levels[-1])
@@ -136,9 +137,55 @@ def hierarchy(da):
             break
         coarse, axes = step
         operators.append(interpolation(levels[-1], coarse, axes, positions[-1]))
+        rules.append([interpolation_1d(x, points) for x, points in zip(positions[-1], axes)])
         positions.append([x[points] for x, points in zip(positions[-1], axes)])
         levels.append(coarse)
-    return levels[::-1], operators[::-1], positions[::-1]
+    return levels[::-1], operators[::-1], positions[::-1], rules[::-1]
+
+
+# the corners of a cell, counter-clockwise from the lower left (as the flow's elements)
+CELL_CORNERS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
+
+
+def _cell_weights(rule, nodes, n_coarse):
+    """(the coarse cell of each block along one axis, (m, 4, 2) weights of the block's
+    nodes on the cell's two ends). Every node of a block lies in one coarse cell (the
+    elements of a level join neighbours, the coarse nodes are every other node)."""
+    left, right, weight = rule
+    cell = np.minimum(left[nodes.min(axis=1)], n_coarse - 2)[:, None]
+    low = np.where(left[nodes] == cell, 1.0 - weight[nodes], 0.0)
+    high = np.where(left[nodes] == cell + 1, 1.0,
+                    np.where(right[nodes] == cell + 1, weight[nodes], 0.0))
+    return cell[:, 0], np.stack([low, high], axis=-1)
+
+
+def project(blocks, rules, coarse_sizes):
+    """P^T B P of a change given as ElementBlocks on a finer level: ElementBlocks of the
+    coarse cells, one a cell (the Galerkin product of an element sum is the sum of its
+    elements' products, each on the coarse cell holding the element)."""
+    (cx, wx), (cy, wy) = (_cell_weights(rule, nodes, n) for rule, nodes, n in
+                          zip(rules, (blocks.i, blocks.j), coarse_sizes))
+    # W[m, a, c]: node a's weight on cell corner c
+    W = wx[:, :, CELL_CORNERS[:, 0]] * wy[:, :, CELL_CORNERS[:, 1]]
+    values = np.einsum("mac,mab,mbd->mcd", W, blocks.values, W)
+    cells, index = np.unique(cx + coarse_sizes[0] * cy, return_inverse=True)
+    summed = np.zeros((cells.size, 4, 4))
+    np.add.at(summed, index, values)
+    ci, cj = cells % coarse_sizes[0], cells // coarse_sizes[0]
+    return ElementBlocks(ci[:, None] + CELL_CORNERS[:, 0], cj[:, None] + CELL_CORNERS[:, 1],
+                         summed)
+
+
+def add_blocks(mat, da, blocks):
+    """ADD a change given as ElementBlocks into an assembled matrix on da's nodes."""
+    ao = da.getAO()
+    nx = da.getSizes()[0]
+    nodes = ao.app2petsc((blocks.i + nx * blocks.j).astype(PETSc.IntType).ravel())
+    nodes = nodes.reshape(blocks.i.shape)
+    if len(nodes):       # (petsc4py divides by the number of rows)
+        mat.setValuesRCV(nodes, nodes, blocks.values.reshape(len(nodes), 16),
+                         addv=PETSc.InsertMode.ADD_VALUES)
+    mat.assemble()
 
 
 # A coarse level's stencil shell costs a Python call and a halo exchange a product, a fixed
@@ -155,7 +202,7 @@ class FlowMultigrid:
     every rebuild (a fractured scene's coefficients change)."""
 
     def __init__(self, da, stencil_min_nodes=STENCIL_MIN_NODES):
-        self.levels, self.interpolations, _ = hierarchy(da)
+        self.levels, self.interpolations, _, self.rules = hierarchy(da)
         self.coarse_operators = [None] * (len(self.levels) - 1)
         # The coarse levels above the coarsest smooth with the stencil of their operator
         # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled and with at
@@ -197,6 +244,16 @@ class FlowMultigrid:
             if self.pc is not None:
                 operator = fine if stencil is None else stencil.as_matrix()
                 self.pc.getMGSmoother(level).setOperators(operator, fine)
+
+    def add(self, blocks):
+        """Add a change of the finest assembled A, given as ElementBlocks, to every coarse
+        operator and its stencil: P^T dA P level by level, where the change lies (the same
+        operators as ``update`` to rounding)."""
+        for level in range(len(self.levels) - 2, -1, -1):
+            blocks = project(blocks, self.rules[level], self.levels[level].getSizes())
+            add_blocks(self.coarse_operators[level], self.levels[level], blocks)
+            if self.stencils[level] is not None:
+                self.stencils[level].add(blocks)
 
     def sizes(self):
         """Node counts of the levels, finest first, as 'NXxNY' strings."""

@@ -20,6 +20,8 @@ without the compiled library the caller keeps the AIJ matrix (the numpy version 
 tests' reference).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 from petsc4py import PETSc
 
@@ -28,6 +30,17 @@ from .stencil import LIBRARY
 
 # forward neighbours whose weights are stored: east, north, north-east, north-west
 FORWARD = ((1, 0), (0, 1), (1, 1), (-1, 1))
+
+
+@dataclass(frozen=True)
+class ElementBlocks:
+    """A change of a symmetric Q1-pattern matrix as element blocks: grid indices ``i``,
+    ``j`` (m, 4) of each block's four nodes (rows and columns alike) and ``values``
+    (m, 4, 4), [a, b] added to the entry (node a, node b). A row that is not the matrix's
+    (a prescribed node, a mirror element's corner beyond its side) carries zeros."""
+    i: np.ndarray
+    j: np.ndarray
+    values: np.ndarray
 
 
 class StencilOperator:
@@ -83,6 +96,38 @@ class StencilOperator:
         probe.destroy()
         product.destroy()
         self._exchange(forward)
+
+    def add(self, blocks):
+        """Add a change given as ElementBlocks to the weights (collective: the changes that
+        fall on ghost nodes go to their owners, and the forward weights' ghosts follow)."""
+        (gx, gy), _ = self.ghosted.getGhostCorners()
+        rows_i, rows_j = blocks.i[:, :, None], blocks.j[:, :, None]
+        di, dj = blocks.i[:, None, :] - rows_i, blocks.j[:, None, :] - rows_j
+        rows_i, rows_j = np.broadcast_to(rows_i, di.shape), np.broadcast_to(rows_j, dj.shape)
+        planes = np.zeros((1 + len(FORWARD),) + self.ghost_shape)
+        # an entry with a backward offset is its transpose's, a forward weight of the column
+        for k, (oi, oj) in enumerate(((0, 0),) + FORWARD):
+            entry = (di == oi) & (dj == oj)
+            np.add.at(planes[k], (rows_j[entry] - gy, rows_i[entry] - gx),
+                      blocks.values[entry])
+        owned = self._owned_sums(planes)
+        self.diag += owned[0]
+        self._exchange(self.forward[:, 1:-1, 1:-1] + owned[1:])
+
+    def _owned_sums(self, planes):
+        """Planes over the ghosted patch summed onto their owners' nodes (owned shape)."""
+        local, total = self.ghosted.createLocalVec(), self.ghosted.createGlobalVec()
+        sums = np.empty((len(planes),) + self.owned_shape)
+        for plane, out in zip(planes, sums):
+            with local as a:
+                a[:] = plane.ravel()
+            total.set(0.0)
+            self.ghosted.localToGlobal(local, total, addv=PETSc.InsertMode.ADD_VALUES)
+            with total as a:
+                out[:] = a.reshape(self.owned_shape)
+        local.destroy()
+        total.destroy()
+        return sums
 
     def _exchange(self, forward):
         """The forward weights over the ghosted patch: a neighbour's backward entries."""

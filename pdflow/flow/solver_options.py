@@ -5,9 +5,11 @@ the scene (``flow.solver``, a mapping of PETSc option names without the prefix, 
 short form ``flow.preconditioner``), and the command line (``-flow_pc_type mg``). The
 defaults and the scene's options are written into PETSc's options database, except where
 the command line set an option, and the solver reads them all with ``setFromOptions``, so
-what a run used is what ``-options_view`` shows. Two options are pdflow's own rather than
+what a run used is what ``-options_view`` shows. Three options are pdflow's own rather than
 PETSc's: ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
-assembled matrix, pdflow/flow/operator.py) and ``mg_stencil_min_nodes`` (a multigrid level
+assembled matrix, pdflow/flow/operator.py), ``incremental_update`` (a fractured run's
+coefficient changes are applied to the system, its stencil and coarse operators where they
+changed, instead of rebuilding them, pdflow/flow/theta.py) and ``mg_stencil_min_nodes`` (a multigrid level
 smooths with its stencil from this many nodes a rank on, pdflow/flow/multigrid.py).
 """
 
@@ -36,6 +38,7 @@ DEFAULTS = {
     "mg_levels_ksp_richardson_scale": 0.8,
     "mg_levels_ksp_max_it": 1,
     "stencil_operator": True,
+    "incremental_update": True,
     "mg_stencil_min_nodes": STENCIL_MIN_NODES,
 }
 

@@ -19,7 +19,9 @@ because p^n - g vanishes on the prescribed nodes, whose zeroed columns of A ther
 not matter.  So S is needed only to build A, which is why flow whose coefficients never
 change (``FrozenThetaStep``) lets it go once A is built.  The prescribed rows of b are g.
 
-The system is divided by the mean diagonal of A: in SI units the entries of A are ~1e-17
+The system is divided by the mean diagonal of A at its first build (and after a change of
+dt; kept through coefficient changes, so that an incremental update and a rebuild make the
+same matrix): in SI units the entries of A are ~1e-17
 (s h^2, dt k/mu_w), below the absolute zero-pivot tolerances of PETSc's factorisations
 (ICC, ILU), and a scalar factor changes no CG iterate.  The prescribed rows get the
 diagonal 1, so they neither dominate nor vanish in the residual.
@@ -41,9 +43,10 @@ build step put pdflow's defaults and the scene's choices (``solver_options``).
 import numpy as np
 from petsc4py import PETSc
 
+from pdflow import parallel
 from pdflow.errors import InstabilityError
 from pdflow.flow.multigrid import FlowMultigrid
-from pdflow.flow.operator import StencilOperator
+from pdflow.flow.operator import ElementBlocks, StencilOperator
 from pdflow.flow.solver_options import DEFAULTS, PREFIX, option
 from pdflow.flow.stencil import LIBRARY
 from pdflow.flow.volume import VolumeLedger
@@ -104,6 +107,10 @@ class ThetaStep:
         self._rows = np.asarray(dirichlet_rows, dtype=PETSc.IntType)
         # the same rows as positions in this rank's part of a Vec
         self._local_rows = self._rows - self._rhs.getOwnershipRange()[0]
+        # every rank's prescribed rows, which elements on this rank may touch
+        self._prescribed = np.concatenate(
+            parallel.gathered(S.getComm().tompi4py(), self._rows)).astype(PETSc.IntType)
+        self.incremental = option("incremental_update", DEFAULTS["incremental_update"])
         self.set_dirichlet_values(dirichlet_values)
         self.ledger = VolumeLedger(self._rows, self._local_rows, theta)
         # CG multiplies by the stencil read out of A (cheaper than the AIJ product) when it
@@ -118,7 +125,7 @@ class ThetaStep:
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
                 matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]))
-        self._built_revision = None
+        self._built_revision = self._scale = None
         self.content_stored = self.content_skeleton = None
         self._jump_pending = False
         self.iterations, self.total_iterations, self.reason = 0, 0, None
@@ -169,16 +176,46 @@ class ThetaStep:
     def set_timestep(self, dt):
         """Change dt; the system matrix is rebuilt at the next step."""
         if float(dt) != self.dt:
-            self.dt, self._built_revision = float(dt), None
+            self.dt, self._built_revision, self._scale = float(dt), None, None
 
     def _build_system(self):
         """A from the current coefficients, and what is read out of it: the stencil
-        weights and the multigrid's coarse operators."""
-        self._assemble_system()
+        weights and the multigrid's coarse operators. After one update since the last build
+        (a fractured run's every step) only its change is applied (``_apply_change``)."""
+        change = self.matrices.change
+        if self.incremental and self._built_revision is not None and change is not None \
+                and change.revision == self._built_revision + 1:
+            self._apply_change()
+        else:
+            self._assemble_system()
+            self._read_stencil()
+            if self.multigrid is not None:
+                self.multigrid.update(self.A)
         self.ledger.read(self.matrices.S, self.matrices.H)
-        self._read_stencil()
+
+    def _apply_change(self):
+        """The last update's element changes scale (dS + theta dt dH), prescribed rows and
+        columns left at the identity, added into A, its stencil and the coarse operators:
+        the rebuilt system to rounding, at the cost of the changed elements."""
+        m = self.matrices
+        rows, cols, values = m.change_blocks(self.theta * self.dt)
+        keep_rows = (rows >= 0) & ~np.isin(rows, self._prescribed)
+        keep_cols = ~np.isin(cols, self._prescribed)
+        values = self._scale * values * keep_rows[:, :, None] * keep_cols[:, None, :]
+        if len(values):      # (petsc4py divides by the number of rows)
+            self.A.setValuesRCV(np.where(keep_rows, rows, -1), np.where(keep_cols, cols, -1),
+                                values.reshape(len(values), 16),
+                                addv=PETSc.InsertMode.ADD_VALUES)
+        self.A.assemble()
+        natural = m.da_p.getAO().petsc2app(cols.astype(PETSc.IntType).ravel())
+        nx = m.da_p.getSizes()[0]
+        blocks = ElementBlocks((natural % nx).reshape(cols.shape),
+                               (natural // nx).reshape(cols.shape), values)
+        if self.stencil is not None:
+            self.stencil.add(blocks)
         if self.multigrid is not None:
-            self.multigrid.update(self.A)
+            self.multigrid.add(blocks)
+        self._built_revision = m.revision
 
     def _read_stencil(self):
         if self.stencil is not None:
@@ -190,8 +227,9 @@ class ThetaStep:
         same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
         m.S.copy(self.A, structure=same)
         self.A.axpy(self.theta * self.dt, m.H, structure=same)
-        diagonal = self.A.getDiagonal(self._work)
-        self._scale = diagonal.getSize() / diagonal.sum()
+        if self._scale is None:
+            diagonal = self.A.getDiagonal(self._work)
+            self._scale = diagonal.getSize() / diagonal.sum()
         self.A.scale(self._scale)
         self.A.zeroRowsColumns(self._rows, diag=1.0)
         self.A.setOption(PETSc.Mat.Option.SYMMETRIC, True)

@@ -126,9 +126,19 @@ def poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
                          viscosity=flow["viscosity"], dx=grid.dx,
                          volume_coupling=frac["volume_coupling"])
     damage_to_flow = DamageToFlow(grid, solid, flow_problem, props, crack_line(frac),
-                                  frac["flow_update_every"])
+                                  frac["flow_update_every"], damage_band(frac, scene["grid"]))
     return FracturedPoroelastic(grid, solid, loads, dt, stages, flow_problem, damage_to_flow,
                                 damping)
+
+
+def damage_band(fracture_scene, grid):
+    """(y_low, y_high) where bonds can break: a horizon either side of the crack path (a
+    bond broken across it is at most a horizon long), or None: anywhere."""
+    path = fracture_scene["crack_path"]
+    if path is None:
+        return None
+    delta = grid["dx"] * grid["m_r"]
+    return path["y"] - delta, path["y"] + delta
 
 
 def crack_line(fracture_scene):

@@ -121,37 +121,49 @@ class DamageToFlow:
     the elements' domains, aperture and properties are recomputed and the flow matrices are
     updated where, and only where, an element's properties changed."""
 
-    def __init__(self, grid, solid, flow, props, line_y, every):
+    def __init__(self, grid, solid, flow, props, line_y, every, band=None):
+        """``band``: (y_low, y_high), where damage can be (a crack path's line with a
+        horizon either side), or None for the whole body: the elements outside never
+        change, and a step reads only the element rows that touch it."""
         self.grid, self.solid, self.flow, self.props = grid, solid, flow, props
         self.every = every
         (i0, i1), (j0, j1) = flow.matrices.element_ranges
-        self.offset = (j0 - grid.ys, i0 - grid.xs)
         self.shape = flow.matrices.element_shape
         j = np.arange(j0, j1)
         lower, upper = (j + 0.5) * grid.dx, (j + 1.5) * grid.dx
+        inside = np.ones(j.size, dtype=bool) if band is None else \
+            (lower <= band[1]) & (upper >= band[0])
+        first, last = (np.flatnonzero(inside)[[0, -1]] if inside.any() else (0, -1))
+        self.rows = slice(int(first), int(last) + 1)
+        self.offset = (j0 - grid.ys + self.rows.start, i0 - grid.xs)
+        self.band_shape = (self.rows.stop - self.rows.start, self.shape[1])
         straddles = (lower < line_y) & (upper > line_y) if line_y is not None else \
             np.zeros(j.size, dtype=bool)
-        self.straddles = np.broadcast_to(straddles[:, None], self.shape)
+        self.straddles = np.broadcast_to(straddles[self.rows, None], self.band_shape)
 
     def update(self, step_index, u_previous):
         """New element coefficients from damage and aperture, every ``every`` steps;
         u_previous: u^{n-1}, for the content form's jump."""
         if step_index % self.every:
             return 0
-        g = self.grid.ghost
+        g, rows = self.grid.ghost, self.rows
         phi = self.solid.ghosted_scalar(self.solid.damage())
-        phi_e = domains.element_damage(phi, *self.offset, self.shape, g)
+        phi_e = domains.element_damage(phi, *self.offset, self.band_shape, g)
         u_y = self.grid.vector_array(self.solid.u_local)[..., 1]
-        aperture = domains.straddling_aperture(u_y, *self.offset, self.shape, g,
+        aperture = domains.straddling_aperture(u_y, *self.offset, self.band_shape, g,
                                                self.straddles)
-        storage, mobility, biot, momentum_biot = domains.element_properties(phi_e, aperture,
-                                                                            self.props)
         m = self.flow.matrices
-        changed = (storage != m.storage) | (mobility != m.mobility) | (biot != m.biot) | \
-            (momentum_biot != m.momentum_biot)
-        return self.flow.update_elements(changed, u_previous, storage=storage,
-                                         mobility=mobility, biot=biot,
-                                         momentum_biot=momentum_biot)
+        new = dict(zip(("storage", "mobility", "biot", "momentum_biot"),
+                       domains.element_properties(phi_e, aperture, self.props)))
+        changed = np.zeros(self.shape, dtype=bool)
+        for name, values in new.items():
+            changed[rows] |= values != getattr(m, name)[rows]
+        coefficients = {}
+        for name, values in new.items():
+            full = getattr(m, name).copy()
+            full[rows] = values
+            coefficients[name] = full
+        return self.flow.update_elements(changed, u_previous, **coefficients)
 
     def state(self):
         """The element coefficients damage has changed and the matrices built from them (in

@@ -348,6 +348,7 @@ class FlowMatrices:
             if self.coupling is None:
                 self.Qt.mult(u, skeleton)
         touched = np.flatnonzero(changed.ravel()[self._source])
+        sources = self._source[touched]
         differences = {}
         for name, value in (("storage", storage), ("mobility", mobility), ("biot", biot),
                             ("momentum_biot", momentum_biot)):
@@ -355,7 +356,7 @@ class FlowMatrices:
                 continue
             old, new = getattr(self, name), self._coefficient(value)
             if name in self._terms:
-                differences[name] = (new - old).ravel()[self._source][touched]
+                differences[name] = new.ravel()[sources] - old.ravel()[sources]
                 self._add(name, touched, differences[name])
             old[changed] = new[changed]
         # Every rank assembles every matrix: assembly is collective, and a rank's changed

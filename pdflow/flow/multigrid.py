@@ -167,17 +167,26 @@ def project(blocks, rules, coarse_sizes):
                           zip(rules, (blocks.i, blocks.j), coarse_sizes))
     # W[m, a, c]: node a's weight on cell corner c
     W = wx[:, :, CELL_CORNERS[:, 0]] * wy[:, :, CELL_CORNERS[:, 1]]
-    values = np.einsum("mac,mab,mbd->mcd", W, blocks.values, W)
-    cells, index = np.unique(cx + coarse_sizes[0] * cy, return_inverse=True)
-    summed = np.zeros((cells.size, 4, 4))
-    np.add.at(summed, index, values)
+    values = np.matmul(W.transpose(0, 2, 1), np.matmul(blocks.values, W))
+    # one block a cell: the blocks sorted by cell (stably: every rank sums alike), summed
+    keys = cx + coarse_sizes[0] * cy
+    order = np.argsort(keys, kind="stable")
+    keys = keys[order]
+    starts = np.flatnonzero(np.concatenate([[True], keys[1:] != keys[:-1]]))
+    summed = np.add.reduceat(values[order], starts, axis=0) if keys.size else values
+    cells = keys[starts]
     ci, cj = cells % coarse_sizes[0], cells // coarse_sizes[0]
     return ElementBlocks(ci[:, None] + CELL_CORNERS[:, 0], cj[:, None] + CELL_CORNERS[:, 1],
                          summed)
 
 
 def add_blocks(mat, da, blocks):
-    """ADD a change given as ElementBlocks into an assembled matrix on da's nodes."""
+    """ADD a change given as ElementBlocks of every rank into an assembled matrix on da's
+    nodes: each block by the rank that owns its first node (the cell's lower-left)."""
+    (xs, xe), (ys, ye) = da.getRanges()
+    mine = (blocks.i[:, 0] >= xs) & (blocks.i[:, 0] < xe) & \
+        (blocks.j[:, 0] >= ys) & (blocks.j[:, 0] < ye)
+    blocks = ElementBlocks(blocks.i[mine], blocks.j[mine], blocks.values[mine])
     ao = da.getAO()
     nx = da.getSizes()[0]
     nodes = ao.app2petsc((blocks.i + nx * blocks.j).astype(PETSc.IntType).ravel())
@@ -246,9 +255,10 @@ class FlowMultigrid:
                 self.pc.getMGSmoother(level).setOperators(operator, fine)
 
     def add(self, blocks):
-        """Add a change of the finest assembled A, given as ElementBlocks, to every coarse
-        operator and its stencil: P^T dA P level by level, where the change lies (the same
-        operators as ``update`` to rounding)."""
+        """Add a change of the finest assembled A, given as ElementBlocks of every rank, to
+        every coarse operator and its stencil: P^T dA P level by level, where the change
+        lies (the same operators as ``update`` to rounding). Every rank projects them all,
+        so that each finds the changes of its nodes and ghosts without communication."""
         for level in range(len(self.levels) - 2, -1, -1):
             blocks = project(blocks, self.rules[level], self.levels[level].getSizes())
             add_blocks(self.coarse_operators[level], self.levels[level], blocks)

@@ -98,36 +98,23 @@ class StencilOperator:
         self._exchange(forward)
 
     def add(self, blocks):
-        """Add a change given as ElementBlocks to the weights (collective: the changes that
-        fall on ghost nodes go to their owners, and the forward weights' ghosts follow)."""
+        """Add a change given as ElementBlocks to the weights of this rank's nodes and of
+        its ghost ring: ``blocks`` must hold every rank's change (no communication here);
+        entries of other rows are skipped."""
         (gx, gy), _ = self.ghosted.getGhostCorners()
-        rows_i, rows_j = blocks.i[:, :, None], blocks.j[:, :, None]
-        di, dj = blocks.i[:, None, :] - rows_i, blocks.j[:, None, :] - rows_j
-        rows_i, rows_j = np.broadcast_to(rows_i, di.shape), np.broadcast_to(rows_j, dj.shape)
-        planes = np.zeros((1 + len(FORWARD),) + self.ghost_shape)
+        ny, nx = self.ghost_shape
+        rows_i = np.broadcast_to(blocks.i[:, :, None], blocks.values.shape) - gx
+        rows_j = np.broadcast_to(blocks.j[:, :, None], blocks.values.shape) - gy
+        di = blocks.i[:, None, :] - blocks.i[:, :, None]
+        dj = blocks.j[:, None, :] - blocks.j[:, :, None]
+        here = (rows_i >= 0) & (rows_i < nx) & (rows_j >= 0) & (rows_j < ny)
+        owned = here & (rows_i >= 1) & (rows_i < nx - 1) & (rows_j >= 1) & (rows_j < ny - 1)
         # an entry with a backward offset is its transpose's, a forward weight of the column
-        for k, (oi, oj) in enumerate(((0, 0),) + FORWARD):
-            entry = (di == oi) & (dj == oj)
-            np.add.at(planes[k], (rows_j[entry] - gy, rows_i[entry] - gx),
-                      blocks.values[entry])
-        owned = self._owned_sums(planes)
-        self.diag += owned[0]
-        self._exchange(self.forward[:, 1:-1, 1:-1] + owned[1:])
-
-    def _owned_sums(self, planes):
-        """Planes over the ghosted patch summed onto their owners' nodes (owned shape)."""
-        local, total = self.ghosted.createLocalVec(), self.ghosted.createGlobalVec()
-        sums = np.empty((len(planes),) + self.owned_shape)
-        for plane, out in zip(planes, sums):
-            with local as a:
-                a[:] = plane.ravel()
-            total.set(0.0)
-            self.ghosted.localToGlobal(local, total, addv=PETSc.InsertMode.ADD_VALUES)
-            with total as a:
-                out[:] = a.reshape(self.owned_shape)
-        local.destroy()
-        total.destroy()
-        return sums
+        entry = owned & (di == 0) & (dj == 0)
+        np.add.at(self.diag, (rows_j[entry] - 1, rows_i[entry] - 1), blocks.values[entry])
+        for weights, (oi, oj) in zip(self.forward, FORWARD):
+            entry = here & (di == oi) & (dj == oj)
+            np.add.at(weights, (rows_j[entry], rows_i[entry]), blocks.values[entry])
 
     def _exchange(self, forward):
         """The forward weights over the ghosted patch: a neighbour's backward entries."""

@@ -185,21 +185,24 @@ class ThetaStep:
         change = self.matrices.change
         if self.incremental and self._built_revision is not None and change is not None \
                 and change.revision == self._built_revision + 1:
-            self._apply_change()
+            prescribed_changed = self._apply_change()
         else:
             self._assemble_system()
             self._read_stencil()
             if self.multigrid is not None:
                 self.multigrid.update(self.A)
-        self.ledger.read(self.matrices.S, self.matrices.H)
+            prescribed_changed = True
+        self.ledger.read(self.matrices.S, self.matrices.H, prescribed_changed)
 
     def _apply_change(self):
         """The last update's element changes scale (dS + theta dt dH), prescribed rows and
         columns left at the identity, added into A, its stencil and the coarse operators:
-        the rebuilt system to rounding, at the cost of the changed elements."""
+        the rebuilt system to rounding, at the cost of the changed elements. Returns
+        whether the change touched a prescribed row on any rank."""
         m = self.matrices
         rows, cols, values = m.change_blocks(self.theta * self.dt)
-        keep_rows = (rows >= 0) & ~np.isin(rows, self._prescribed)
+        prescribed = np.isin(rows, self._prescribed)
+        keep_rows = (rows >= 0) & ~prescribed
         keep_cols = ~np.isin(cols, self._prescribed)
         values = self._scale * values * keep_rows[:, :, None] * keep_cols[:, None, :]
         if len(values):      # (petsc4py divides by the number of rows)
@@ -207,15 +210,23 @@ class ThetaStep:
                                 values.reshape(len(values), 16),
                                 addv=PETSc.InsertMode.ADD_VALUES)
         self.A.assemble()
+        comm = m.da_p.getComm().tompi4py()
+        prescribed_changed = parallel.anywhere(comm, bool(prescribed.any()))
+        self._built_revision = m.revision
+        if self.stencil is None and self.multigrid is None:
+            return prescribed_changed
         natural = m.da_p.getAO().petsc2app(cols.astype(PETSc.IntType).ravel())
         nx = m.da_p.getSizes()[0]
-        blocks = ElementBlocks((natural % nx).reshape(cols.shape),
-                               (natural // nx).reshape(cols.shape), values)
+        # every rank's change: a crack's few elements, cheaper to share than to reduce
+        # whole weight planes onto their owners
+        parts = parallel.gathered(comm, ((natural % nx).reshape(cols.shape),
+                                         (natural // nx).reshape(cols.shape), values))
+        blocks = ElementBlocks(*(np.concatenate(arrays) for arrays in zip(*parts)))
         if self.stencil is not None:
             self.stencil.add(blocks)
         if self.multigrid is not None:
             self.multigrid.add(blocks)
-        self._built_revision = m.revision
+        return prescribed_changed
 
     def _read_stencil(self):
         if self.stencil is not None:

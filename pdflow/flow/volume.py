@@ -48,8 +48,9 @@ class VolumeLedger:
         self._jump = np.zeros(len(local_rows))        # their share of a content jump
         self.row_sums = self.S_rows = self.H_rows = self.columns = self._b = None
 
-    def read(self, S, H):
-        """The row sums of S and the prescribed rows of S and H (again after each change)."""
+    def read(self, S, H, prescribed_changed=True):
+        """The row sums of S and the prescribed rows of S and H (again after each change;
+        the rows only if ``prescribed_changed``, a change that touched them)."""
         if self.row_sums is None:
             self.row_sums, self._b = S.createVecLeft(), None
             start, end = S.getOwnershipRangeColumn()
@@ -59,6 +60,8 @@ class VolumeLedger:
         ones.set(1.0)
         S.mult(ones, self.row_sums)
         ones.destroy()
+        if not prescribed_changed and self.S_rows is not None:
+            return
         self.S_rows = S.createSubMatrix(self.rows, self.columns, submat=self.S_rows)
         self.H_rows = H.createSubMatrix(self.rows, self.columns, submat=self.H_rows)
         if self._b is None:

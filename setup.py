@@ -8,10 +8,12 @@ The compiled OSB kernel (pdflow/peridynamics/kernels/osb_kernel.c) is plain C lo
 ctypes: it needs a C compiler but neither Python's nor numpy's headers, and it is optional:
 if it does not build, pdflow installs anyway and runs the numpy reference kernel.
 ``-fno-math-errno`` lets sqrt vectorise; -ffast-math is avoided on purpose (its finite-math
-assumption would break NaN checks). The default build is portable (x86-64: SSE2);
-PDFLOW_KERNEL_CFLAGS adds flags, e.g. "-march=native" (1.3-1.4 times faster with AVX-512 on
-the project machines, scripts/bench_kernel.py) when the build runs on the node type that
-will run it: a library built for a login node's CPU may not run on the compute nodes.
+assumption would break NaN checks). The default build is portable and still uses the wide
+vectors of the CPU that runs it: on x86-64 the kernel's entry points are compiled for SSE2,
+AVX2 and AVX-512F, and the best clone the CPU has is chosen at load time (osb_kernel.c;
+``doctor`` names it). PDFLOW_KERNEL_CFLAGS adds flags, e.g. "-march=native" (the build CPU's
+tuning as well: docs/performance.md compares the builds) when the build runs on the node type
+that will run it: a library built for a login node's CPU may not run on the compute nodes.
 """
 
 import hashlib
@@ -23,9 +25,9 @@ from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
 
 # -ffp-contract=off: no fused multiply-add (the default on aarch64, and on x86 with
-# -march=native), so that the kernel rounds as the numpy reference does on every machine, and
-# a bond's two ends, which may fall in the vector body and the scalar remainder of a row
-# loop, round alike (their break decisions must agree).
+# -march=native), so that the kernel rounds as the numpy reference does on every machine and
+# in every clone, and a bond's two ends, which may fall in the vector body and the scalar
+# remainder of a row loop, round alike (their break decisions must agree).
 KERNEL_CFLAGS = (["-O3", "-fno-math-errno", "-ffp-contract=off"]
                  + shlex.split(os.environ.get("PDFLOW_KERNEL_CFLAGS", "")))
 
@@ -51,7 +53,7 @@ Q1_KERNEL = kernel("pdflow.flow._q1_kernel", "pdflow/flow/q1_kernel.c", "Q1")
 
 class build_ext_always(build_ext):
     """Rebuild the kernel on every install: a change of PDFLOW_KERNEL_CFLAGS does not show in
-    the timestamps that build_ext goes by, and the kernel compiles in about a second."""
+    the timestamps that build_ext goes by, and the kernels compile in seconds."""
 
     def initialize_options(self):
         super().initialize_options()

@@ -53,10 +53,13 @@ def versions_and_problems():
     lines += threads.report()
     from pdflow.flow import stencil
     from pdflow.peridynamics.kernels import osb_fast
-    for label, module, fallback in (("PD kernel", osb_fast, "numpy reference (about 10x slower)"),
-                                    ("Q1 coupling", stencil, "numpy (a few times slower)")):
+    # the clone of the PD kernel that this CPU runs is chosen at load time (osb_kernel.c)
+    pd_path = f", {osb_fast.instruction_set()} code" if osb_fast.NATIVE.available else ""
+    for label, module, path, fallback in (
+            ("PD kernel", osb_fast, pd_path, "numpy reference (about 10x slower)"),
+            ("Q1 coupling", stencil, "", "numpy (a few times slower)")):
         if module.NATIVE.available:
-            lines.append(f"{label:<11} compiled ({module.__name__})")
+            lines.append(f"{label:<11} compiled ({module.__name__}{path})")
         else:
             lines.append(f"{label:<11} {fallback}")
             problems.append(module.NATIVE.reason)

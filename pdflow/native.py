@@ -6,11 +6,17 @@ SHA-256 of that file into it, read back by ``<prefix>_source_sha256()``. ``load`
 library with ctypes, refuses it when it was built from another version of the source, and
 declares the argument and result types of its functions. A library that is missing or stale
 is not an error: the caller runs its numpy version, and ``NativeLibrary.reason`` says why
-and how to rebuild (``python -m pdflow doctor`` prints it).
+and how to rebuild (``python -m pdflow doctor`` prints it). ``compile_library`` builds one
+the same way outside setup.py, for the tests and benchmarks that compare builds.
 """
 
 import ctypes
 import hashlib
+import json
+import os
+import shlex
+import subprocess
+import sysconfig
 from dataclasses import dataclass
 from typing import Optional
 
@@ -63,3 +69,16 @@ def load(name, library_path, source_path, prefix, signatures):
         symbol = getattr(library, function)
         symbol.restype, symbol.argtypes = restype, argtypes
     return NativeLibrary(name, library, None)
+
+
+def compile_library(source_path, library_path, flags, prefix):
+    """Build ``library_path`` from the C file ``source_path`` as setup.py's ``kernel()`` does
+    (its SHA-256 and ``flags`` compiled in, so that ``load`` takes it), with the system C
+    compiler ($CC, else Python's) and ``flags``. Raises subprocess.CalledProcessError, whose
+    ``stderr`` holds the compiler's messages."""
+    compiler = shlex.split(os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc")
+    digest = hashlib.sha256(source_path.read_bytes()).hexdigest()
+    macros = [f"-D{prefix.upper()}_SOURCE_SHA256={json.dumps(digest)}",
+              f"-D{prefix.upper()}_BUILD_FLAGS={json.dumps(' '.join(flags))}"]
+    subprocess.run([*compiler, "-shared", "-fPIC", *flags, *macros, "-o", str(library_path),
+                    str(source_path), "-lm"], check=True, capture_output=True, text=True)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pdflow import native
 from pdflow.peridynamics import kernels, osb
 from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.kernels import osb_fast
@@ -219,6 +220,60 @@ def test_unsafe_arguments_are_refused():
         osb_fast.break_bonds(*b.args(), b.bonds.astype(bool), 0.01)
     with pytest.raises(ValueError, match="shape"):
         osb_fast.dilatation(b.u, b.vol, b.m[:-1], b.family, b.owned)
+
+
+# ---- the instruction-set clones (osb_kernel.c, runtime dispatch) ------------------------------
+
+#: the clones, weakest first, and the flags that compile a library of that clone alone
+CLONE_FLAGS = {"baseline": [], "avx2": ["-mavx2"], "avx512f": ["-mavx512f"]}
+
+
+def every_output(b):
+    """The outputs of every entry point and specialisation (bonds, pressure, breakable or
+    none) of the loaded library, from bonds broken at the median stretch."""
+    s_c = b.median_stretch()
+    broken, fused = b.bonds.copy(), b.bonds.copy()
+    outputs = [osb_fast.dilatation(b.u, b.vol, b.m, b.family, b.owned, bonds)
+               for bonds in (None, b.bonds)]
+    outputs += [np.array([osb_fast.break_bonds(*b.args(), broken, s_c)]), broken]
+    for breakable in (None, b.breakable):
+        theta, count = osb_fast.break_bonds_and_dilatation(b.u, b.vol, b.m, b.family, b.owned,
+                                                           fused, s_c, breakable)
+        outputs += [theta, np.array([count]), fused.copy()]
+    for pressure in (None, b.pressure):
+        for bonds in (None, b.bonds):
+            outputs.append(osb_fast.internal_force(b.u, b.vol, b.theta, b.inv_m, MATERIAL,
+                                                   b.family, b.owned, pressure, 0.8, bonds))
+    theta = b.theta[b.owned]
+    outputs += [osb_fast.strain_energy_density(b.u, b.vol, theta, b.m, MATERIAL, b.family,
+                                               b.owned, bonds) for bonds in (None, b.bonds)]
+    outputs.append(osb_fast.damage(b.vol, b.family, b.owned, b.bonds))
+    return outputs
+
+
+def test_every_clone_this_cpu_runs_gives_the_same_bits(tmp_path, monkeypatch):
+    """The dispatched library against the kernel compiled for each instruction set alone
+    (dispatch off) that this CPU can run, up to the clone the library picks: the same bits
+    in every output. The clones differ in vector width only (no FMA, the same operations in
+    the same order), so a vector body and its scalar remainder (rows of 37 points) agree."""
+    picked = osb_fast.instruction_set()
+    assert picked in CLONE_FLAGS
+    b = Block(3.0, "moment-fitted", seed=13, ny=21, nx=37)
+    expected = every_output(b)
+    levels = list(CLONE_FLAGS)[:list(CLONE_FLAGS).index(picked) + 1]
+    for level in levels:
+        flags = osb_fast.build_flags().split() + ["-DPD_DISPATCH=0"] + CLONE_FLAGS[level]
+        path = tmp_path / f"_osb_kernel_{level}.so"
+        native.compile_library(osb_fast.SOURCE_PATH, path, flags, "pd")
+        alone = osb_fast.load(path)
+        assert alone.available, alone.reason
+        monkeypatch.setattr(osb_fast, "LIBRARY", alone.library)
+        assert osb_fast.instruction_set() == "baseline"
+        for got, want in zip(every_output(b), expected, strict=True):
+            assert got.dtype == want.dtype
+            np.testing.assert_array_equal(got.view(np.uint8), want.view(np.uint8),
+                                          err_msg=f"{level} alone against {picked}")
+        monkeypatch.undo()
 
 
 # ---- without the compiled library -------------------------------------------------------------

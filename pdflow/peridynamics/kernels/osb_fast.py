@@ -47,6 +47,7 @@ SIGNATURES = {
     "pd_strain_energy_density": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P, _D, _D, _P, _P]),
     "pd_damage": (None, [_BLOCK, _FAMILY, _P, _P, _P, _P]),
     "pd_build_flags": (ctypes.c_char_p, []),
+    "pd_instruction_set": (ctypes.c_char_p, []),
 }
 
 
@@ -68,6 +69,12 @@ def library():
 def build_flags():
     """The compile flags of the loaded library (benchmarks print them)."""
     return library().pd_build_flags().decode()
+
+
+def instruction_set():
+    """The code path the loaded library runs on this CPU: "avx512f" or "avx2" (a clone
+    chosen at load time, osb_kernel.c), or "baseline" (the build's flags alone)."""
+    return library().pd_instruction_set().decode()
 
 
 # ---- argument checks: C reads raw memory, so shapes and bounds are checked here ----------

@@ -36,6 +36,41 @@
 const char *pd_source_sha256(void) { return PD_SOURCE_SHA256; }
 const char *pd_build_flags(void) { return PD_BUILD_FLAGS; }
 
+/* Runtime dispatch, so that a portable build (SSE2 on x86-64) uses the wide vectors of the CPU
+ * that runs it: each entry point is also compiled for AVX2 and AVX-512F, and the loader (an
+ * ifunc) picks the best clone the CPU has. Neither target enables FMA and -ffp-contract=off
+ * holds in every clone, so all clones round alike, bit for bit (tests/test_kernel.py).
+ * flatten inlines the row loops into each clone, which would otherwise run baseline code.
+ * target_clones needs GCC 6 or clang 14 and an ifunc (ELF, glibc); -DPD_DISPATCH=0 builds the
+ * baseline alone, which the tests compare the clones with. */
+#ifndef PD_DISPATCH
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GLIBC__) && !defined(__INTEL_COMPILER) \
+    && ((defined(__clang__) && __clang_major__ >= 14)                                         \
+        || (!defined(__clang__) && defined(__GNUC__) && __GNUC__ >= 6))
+#define PD_DISPATCH 1
+#else
+#define PD_DISPATCH 0
+#endif
+#endif
+#if PD_DISPATCH
+#define PD_ENTRY __attribute__((target_clones("avx512f", "avx2", "default"), flatten))
+#else
+#define PD_ENTRY
+#endif
+
+/* The clone the loader picks: the same tests, in the same order, as target_clones' resolver. */
+const char *pd_instruction_set(void)
+{
+#if PD_DISPATCH
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f"))
+        return "avx512f";
+    if (__builtin_cpu_supports("avx2"))
+        return "avx2";
+#endif
+    return "baseline";
+}
+
 typedef struct {
     ptrdiff_t rows, cols;  /* extent of the ghosted arrays */
     ptrdiff_t j0, i0;      /* first owned row and column in the ghosted arrays */
@@ -157,6 +192,7 @@ static void zero(double *restrict a, ptrdiff_t n)
 }
 
 /* theta = (2/m) sum beta V [rho] |xi| e (Eq. 2.6) at the owned points. */
+PD_ENTRY
 void pd_dilatation(const pd_block *b, const pd_family *f, const double *u, const double *vol,
                    const double *m, const uint8_t *bonds, double *theta)
 {
@@ -180,6 +216,7 @@ void pd_dilatation(const pd_block *b, const pd_family *f, const double *u, const
 
 /* Break bonds (osb.break_bonds) and, if theta is not NULL, compute the dilatation over the
  * bonds left intact in the same pass. Returns the number of bonds broken now. */
+PD_ENTRY
 int64_t pd_break_bonds(const pd_block *b, const pd_family *f, const double *u,
                        const double *vol, uint8_t *bonds, const uint8_t *breakable,
                        double critical_stretch, const double *m, double *theta)
@@ -266,6 +303,7 @@ static void force_row_any(const double *u, const double *vol, const double *thet
 
 /* Force density f_i = sum_j (t_ij + t_ji) M_ij V_j (Eqs. 2.1, 2.12-2.14). theta, inv_m and
  * pressure (NULL: none) are ghosted; force is (ny, nx, 2). */
+PD_ENTRY
 void pd_internal_force(const pd_block *b, const pd_family *f, const double *u,
                        const double *vol, const double *theta, const double *inv_m,
                        const double *pressure, double bulk, double shear, double alpha,
@@ -301,6 +339,7 @@ static inline void deviatoric_row(const double *restrict u, const double *restri
 }
 
 /* W = k' theta^2 / 2 + (gamma / 2) sum beta V e_d^2 (Eq. 2.5); theta and m are owned. */
+PD_ENTRY
 void pd_strain_energy_density(const pd_block *b, const pd_family *f, const double *u,
                               const double *vol, const double *theta, const double *m,
                               double bulk, double shear, const uint8_t *bonds, double *energy)
@@ -327,6 +366,7 @@ void pd_strain_energy_density(const pd_block *b, const pd_family *f, const doubl
 }
 
 /* phi = 1 - sum beta V rho / sum beta V (Eq. 2.26); `total` is scratch, one row (nx). */
+PD_ENTRY
 void pd_damage(const pd_block *b, const pd_family *f, const double *vol, const uint8_t *bonds,
                double *phi, double *total)
 {

@@ -1,27 +1,44 @@
 #!/usr/bin/env python3
-"""Bond updates per second per core of the compiled OSB kernel and of the numpy reference.
+"""Bond updates per second per core of the compiled OSB kernel, beside the same kernel built
+for this CPU, an optimised C stencil and the numpy reference.
 
 A step is what the solver does between halo exchanges: the dilatation pass, then the force
 pass, on one rank's ghosted arrays (a free square body, intact bonds, no pore pressure). Each
 pass visits the K bonds of every owned point (K = 12 at m_r = 2, 28 at m_r = 3), so a step is
 2 K N bond updates for N points; the rate is 2 K N over the time of the two passes (halo
-copies excluded). Both kernels run in the same process, one core, single-threaded; each pass
-is timed as the best of --repeats runs (the machine is noisy), a run lasting at least
-0.2 s. Each kernel writes into preallocated arrays (``out``), as the solver has it do. The
-two kernels' answers are compared before anything is reported.
+copies excluded). Four kernels run in the same process, one core, single-threaded:
+
+- ``fast``: the library pdflow loads (the default build: portable flags, its AVX2/AVX-512
+  clone chosen at load time);
+- ``native``: osb_kernel.c built here with the same flags and ``-march=native``, as
+  ``PDFLOW_KERNEL_CFLAGS=-march=native`` would build it;
+- ``stencil``: bench_kernel_stencil.c, plain C loops of the same step, built here with
+  ``-O3 -march=native -fno-math-errno`` (FMA allowed): the optimised C stencil;
+- ``reference``: pdflow.peridynamics.osb (numpy).
+
+The two builds use the system C compiler ($CC, else Python's). Every kernel's answers are
+checked against the reference before it is timed. Each pass is timed as the best of
+--repeats runs, a run lasting at least 0.2 s, the kernels taking turns run by run (the
+machine is noisy). Each kernel writes into preallocated arrays (``out``), as the solver has
+it do.
 
     python scripts/bench_kernel.py [--quick] [--json] [--csv PATH] [--repeats N]
 """
 
 import argparse
+import ctypes
 import csv
 import json
 import math
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from pdflow import native
 from pdflow.peridynamics import kernels, osb
 from pdflow.peridynamics.family import make_family
 from pdflow.peridynamics.kernels import osb_fast
@@ -58,9 +75,87 @@ class Body:
         return 2 * self.family.size * self.points
 
 
+class OtherBuild:
+    """osb_fast's functions on another build of osb_kernel.c (a native.NativeLibrary): they
+    look osb_fast.LIBRARY up at each call."""
+
+    def __init__(self, build):
+        self.library = build.library
+
+    def __getattr__(self, name):
+        function = getattr(osb_fast, name)
+
+        def on_this_build(*args, **kwargs):
+            loaded, osb_fast.LIBRARY = osb_fast.LIBRARY, self.library
+            try:
+                return function(*args, **kwargs)
+            finally:
+                osb_fast.LIBRARY = loaded
+        return on_this_build
+
+
+class Stencil:
+    """bench_kernel_stencil.c behind the two calls of the step, with osb's signatures."""
+
+    def __init__(self, library):
+        self.library = library
+        geometry = [ctypes.c_ssize_t] * 6 + [ctypes.c_void_p] * 3 + [ctypes.c_double]
+        library.stencil_dilatation.argtypes = geometry + [ctypes.c_void_p] * 4
+        library.stencil_internal_force.argtypes = (
+            [ctypes.c_ssize_t] + geometry + [ctypes.c_void_p] * 4 + [ctypes.c_double] * 2
+            + [ctypes.c_void_p] * 3)
+        self.scratch = {}
+
+    @staticmethod
+    def geometry(vol, family, owned):
+        block = osb_fast.block_of(vol.shape, owned, family)
+        _, arrays = osb_fast.family_view(family)
+        return block, arrays, [block.cols, block.j0, block.i0, block.ny, block.nx,
+                               family.size, *(a.ctypes.data for a in arrays), family.dx]
+
+    def dilatation(self, u, vol, m, family, owned, *, out):
+        _block, _keep, geometry = self.geometry(vol, family, owned)
+        self.library.stencil_dilatation(*geometry, u.ctypes.data, vol.ctypes.data,
+                                        m.ctypes.data, out.ctypes.data)
+        return out
+
+    def internal_force(self, u, vol, theta, inv_m, material, family, owned, *, out):
+        block, _keep, geometry = self.geometry(vol, family, owned)
+        if vol.shape not in self.scratch:
+            self.scratch[vol.shape] = (np.empty(vol.shape), np.empty(vol.shape))
+        a, b = self.scratch[vol.shape]
+        self.library.stencil_internal_force(
+            block.rows, *geometry, u.ctypes.data, vol.ctypes.data, theta.ctypes.data,
+            inv_m.ctypes.data, material.bulk, material.shear, a.ctypes.data, b.ctypes.data,
+            out.ctypes.data)
+        return out
+
+
+class Builds:
+    """The two libraries built here, in a temporary directory, and their flags."""
+
+    def __init__(self, directory):
+        directory = Path(directory)
+        self.native_flags = osb_fast.build_flags().split() + ["-march=native"]
+        self.stencil_flags = ["-O3", "-march=native", "-fno-math-errno"]
+        stencil_source = Path(__file__).with_name("bench_kernel_stencil.c")
+        try:
+            native.compile_library(osb_fast.SOURCE_PATH, directory / "native.so",
+                                   self.native_flags, "pd")
+            native.compile_library(stencil_source, directory / "stencil.so",
+                                   self.stencil_flags, "stencil")
+        except subprocess.CalledProcessError as error:
+            sys.exit(f"bench_kernel: cannot build {error.cmd}:\n{error.stderr}")
+        build = osb_fast.load(directory / "native.so")
+        if not build.available:
+            sys.exit(f"bench_kernel: {build.reason}")
+        self.kernels = {"fast": osb_fast, "native": OtherBuild(build),
+                        "stencil": Stencil(ctypes.CDLL(str(directory / "stencil.so")))}
+
+
 class Step:
-    """A kernel (osb_fast or osb: the same signatures) with its output arrays allocated
-    once."""
+    """A kernel (osb_fast, osb or a stand-in with their signatures) with its output arrays
+    allocated once."""
 
     def __init__(self, kernel, body):
         self.kernel, self.body = kernel, body
@@ -77,56 +172,69 @@ class Step:
                                           b.owned, out=self.force)
 
 
-def best_seconds(call, repeats):
-    """Best time of one call over ``repeats`` runs of enough calls to last MIN_RUN_SECONDS."""
+def calls_per_run(call):
+    """Calls of ``call`` that last at least MIN_RUN_SECONDS (one call timed)."""
     start = time.perf_counter()
-    result = call()
-    calls = max(1, math.ceil(MIN_RUN_SECONDS / (time.perf_counter() - start)))
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            call()
-        best = min(best, (time.perf_counter() - start) / calls)
-    return best, result
+    call()
+    return max(1, math.ceil(MIN_RUN_SECONDS / (time.perf_counter() - start)))
 
 
-def time_step(step, repeats):
-    """(seconds per step, theta, force): dilatation pass, halo stand-in (untimed), force pass."""
-    body = step.body
-    t_dilatation, theta = best_seconds(step.dilatation, repeats)
-    body.theta[body.owned] = theta
-    t_force, force = best_seconds(step.internal_force, repeats)
-    return t_dilatation + t_force, theta.copy(), force.copy()
+def seconds_per_call(call, calls):
+    start = time.perf_counter()
+    for _ in range(calls):
+        call()
+    return (time.perf_counter() - start) / calls
 
 
-def check_agreement(name, fast, reference):
-    error = np.abs(fast - reference).max() / np.abs(reference).max()
+def check_agreement(kernel, name, got, reference):
+    error = np.abs(got - reference).max() / np.abs(reference).max()
     if not error <= AGREEMENT:
-        sys.exit(f"bench_kernel: fast and reference {name} differ by {error:.1e} (relative)")
+        sys.exit(f"bench_kernel: {kernel} and reference {name} differ by {error:.1e} "
+                 f"(relative)")
 
 
-def measure(side, m_r, repeats):
-    """Records of the fast and the reference kernel on one grid."""
+def measure(side, m_r, compiled, repeats):
+    """Records of every kernel on one grid: each checked against the reference, then each
+    pass timed, the kernels taking turns run by run. The force pass of every kernel takes
+    the reference's theta, so that all of them see the same input."""
     body = Body(side, m_r)
-    t_fast, theta_fast, force_fast = time_step(Step(osb_fast, body), repeats)
-    t_ref, theta_ref, force_ref = time_step(Step(osb, body), repeats)
-    check_agreement("dilatation", theta_fast, theta_ref)
-    check_agreement("force", force_fast, force_ref)
-    return [{"kernel": kernel, "m_r": m_r, "points": body.points,
-             "bond_updates_per_s": body.bond_updates_per_step / seconds}
-            for kernel, seconds in (("fast", t_fast), ("reference", t_ref))]
+    steps = {name: Step(kernel, body) for name, kernel in compiled.items()}
+    steps["reference"] = Step(osb, body)
+    body.theta[body.owned] = steps["reference"].dilatation()
+    force = steps["reference"].internal_force().copy()
+    for name, step in compiled.items():
+        check_agreement(name, "dilatation", steps[name].dilatation(), body.theta[body.owned])
+        check_agreement(name, "force", steps[name].internal_force(), force)
+    passes = [(name, call) for name, step in steps.items()
+              for call in (step.dilatation, step.internal_force)]
+    calls = [calls_per_run(call) for _, call in passes]
+    best = [math.inf] * len(passes)
+    for _ in range(repeats):
+        for n, ((_, call), count) in enumerate(zip(passes, calls)):
+            best[n] = min(best[n], seconds_per_call(call, count))
+    seconds = {name: 0.0 for name in steps}
+    for (name, _), t in zip(passes, best):
+        seconds[name] += t
+    return [{"kernel": name, "m_r": m_r, "points": body.points,
+             "bond_updates_per_s": body.bond_updates_per_step / seconds[name]}
+            for name in steps]
 
 
-def print_table(records, repeats):
-    print(f"compiled OSB kernel, built with: {osb_fast.build_flags()}")
+def print_table(records, builds, repeats):
+    print(f"fast: the loaded library, built with {osb_fast.build_flags()}; "
+          f"runs its {osb_fast.instruction_set()} code")
+    print(f"native: osb_kernel.c built here with {' '.join(builds.native_flags)}")
+    print(f"stencil: bench_kernel_stencil.c built here with {' '.join(builds.stencil_flags)}")
     print(f"bond updates per second per core; step = dilatation + force pass, 2 K bonds per "
           f"point; best of {repeats}")
-    print(f"{'m_r':>5} {'points':>9} {'fast':>10} {'reference':>10} {'fast/ref':>9}")
+    names = ("fast", "native", "stencil", "reference")
+    print(f"{'m_r':>5} {'points':>9}" + "".join(f" {name:>10}" for name in names)
+          + f" {'fast/sten':>9} {'nat/sten':>9} {'fast/nat':>9} {'fast/ref':>9}")
     rate = {(r["kernel"], r["m_r"], r["points"]): r["bond_updates_per_s"] for r in records}
     for m_r, points in sorted({(r["m_r"], r["points"]) for r in records}):
-        fast, reference = rate["fast", m_r, points], rate["reference", m_r, points]
-        print(f"{m_r:5.1f} {points:9d} {fast:10.3g} {reference:10.3g} {fast / reference:9.1f}")
+        fast, nat, sten, ref = (rate[name, m_r, points] for name in names)
+        print(f"{m_r:5.1f} {points:9d}" + "".join(f" {x:10.3g}" for x in (fast, nat, sten, ref))
+              + f" {fast / sten:9.2f} {nat / sten:9.2f} {fast / nat:9.2f} {fast / ref:9.1f}")
 
 
 def write_csv(records, path):
@@ -146,14 +254,16 @@ def main(argv=None):
     if not kernels.available():
         sys.exit(f"bench_kernel: {kernels.unavailable_reason()}")
     sides = QUICK_SIDES if args.quick else SIDES
-    records = [record for m_r in M_R for side in sides
-               for record in measure(side, m_r, args.repeats)]
+    with tempfile.TemporaryDirectory() as directory:
+        builds = Builds(directory)
+        records = [record for m_r in M_R for side in sides
+                   for record in measure(side, m_r, builds.kernels, args.repeats)]
     if args.csv:
         write_csv(records, args.csv)
     if args.json:
         print(json.dumps(records, indent=1))
     else:
-        print_table(records, args.repeats)
+        print_table(records, builds, args.repeats)
 
 
 if __name__ == "__main__":

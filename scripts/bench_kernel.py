@@ -1,22 +1,24 @@
 #!/usr/bin/env python3
-"""Bond updates per second per core of the compiled OSB kernel, beside the same kernel built
-for this CPU, an optimised C stencil and the numpy reference.
+"""Bond updates per second per core of the compiled OSB kernel, beside other builds of it, an
+optimised C stencil and the numpy reference.
 
 A step is what the solver does between halo exchanges: the dilatation pass, then the force
 pass, on one rank's ghosted arrays (a free square body, intact bonds, no pore pressure). Each
 pass visits the K bonds of every owned point (K = 12 at m_r = 2, 28 at m_r = 3), so a step is
 2 K N bond updates for N points; the rate is 2 K N over the time of the two passes (halo
-copies excluded). Four kernels run in the same process, one core, single-threaded:
+copies excluded). Five kernels run in the same process, one core, single-threaded:
 
 - ``fast``: the library pdflow loads (the default build: portable flags, its AVX2/AVX-512
   clone chosen at load time);
+- ``baseline``: osb_kernel.c built here with the same flags and ``-DPD_DISPATCH=0``: the
+  baseline clone alone (SSE2 on x86-64), what the default build ran before the clones;
 - ``native``: osb_kernel.c built here with the same flags and ``-march=native``, as
   ``PDFLOW_KERNEL_CFLAGS=-march=native`` would build it;
 - ``stencil``: bench_kernel_stencil.c, plain C loops of the same step, built here with
   ``-O3 -march=native -fno-math-errno`` (FMA allowed): the optimised C stencil;
 - ``reference``: pdflow.peridynamics.osb (numpy).
 
-The two builds use the system C compiler ($CC, else Python's). Every kernel's answers are
+The three builds use the system C compiler ($CC, else Python's). Every kernel's answers are
 checked against the reference before it is timed. Each pass is timed as the best of
 --repeats runs, a run lasting at least 0.2 s, the kernels taking turns run by run (the
 machine is noisy). Each kernel writes into preallocated arrays (``out``), as the solver has
@@ -101,56 +103,54 @@ class Stencil:
         self.library = library
         geometry = [ctypes.c_ssize_t] * 6 + [ctypes.c_void_p] * 3 + [ctypes.c_double]
         library.stencil_dilatation.argtypes = geometry + [ctypes.c_void_p] * 4
-        library.stencil_internal_force.argtypes = (
-            [ctypes.c_ssize_t] + geometry + [ctypes.c_void_p] * 4 + [ctypes.c_double] * 2
-            + [ctypes.c_void_p] * 3)
-        self.scratch = {}
+        library.stencil_internal_force.argtypes = (geometry + [ctypes.c_void_p] * 4
+                                                   + [ctypes.c_double] * 2 + [ctypes.c_void_p])
 
     @staticmethod
     def geometry(vol, family, owned):
+        """The block and family arguments, and the family's arrays (to keep alive)."""
         block = osb_fast.block_of(vol.shape, owned, family)
         _, arrays = osb_fast.family_view(family)
-        return block, arrays, [block.cols, block.j0, block.i0, block.ny, block.nx,
-                               family.size, *(a.ctypes.data for a in arrays), family.dx]
+        return arrays, [block.cols, block.j0, block.i0, block.ny, block.nx, family.size,
+                        *(a.ctypes.data for a in arrays), family.dx]
 
     def dilatation(self, u, vol, m, family, owned, *, out):
-        _block, _keep, geometry = self.geometry(vol, family, owned)
+        _keep, geometry = self.geometry(vol, family, owned)
         self.library.stencil_dilatation(*geometry, u.ctypes.data, vol.ctypes.data,
                                         m.ctypes.data, out.ctypes.data)
         return out
 
     def internal_force(self, u, vol, theta, inv_m, material, family, owned, *, out):
-        block, _keep, geometry = self.geometry(vol, family, owned)
-        if vol.shape not in self.scratch:
-            self.scratch[vol.shape] = (np.empty(vol.shape), np.empty(vol.shape))
-        a, b = self.scratch[vol.shape]
-        self.library.stencil_internal_force(
-            block.rows, *geometry, u.ctypes.data, vol.ctypes.data, theta.ctypes.data,
-            inv_m.ctypes.data, material.bulk, material.shear, a.ctypes.data, b.ctypes.data,
-            out.ctypes.data)
+        _keep, geometry = self.geometry(vol, family, owned)
+        self.library.stencil_internal_force(*geometry, u.ctypes.data, vol.ctypes.data,
+                                            theta.ctypes.data, inv_m.ctypes.data,
+                                            material.bulk, material.shear, out.ctypes.data)
         return out
 
 
 class Builds:
-    """The two libraries built here, in a temporary directory, and their flags."""
+    """The libraries built here, in a temporary directory, and their flags."""
 
     def __init__(self, directory):
         directory = Path(directory)
-        self.native_flags = osb_fast.build_flags().split() + ["-march=native"]
-        self.stencil_flags = ["-O3", "-march=native", "-fno-math-errno"]
-        stencil_source = Path(__file__).with_name("bench_kernel_stencil.c")
+        self.flags = {"baseline": osb_fast.build_flags().split() + ["-DPD_DISPATCH=0"],
+                      "native": osb_fast.build_flags().split() + ["-march=native"],
+                      "stencil": ["-O3", "-march=native", "-fno-math-errno"]}
+        sources = {"baseline": osb_fast.SOURCE_PATH, "native": osb_fast.SOURCE_PATH,
+                   "stencil": Path(__file__).with_name("bench_kernel_stencil.c")}
         try:
-            native.compile_library(osb_fast.SOURCE_PATH, directory / "native.so",
-                                   self.native_flags, "pd")
-            native.compile_library(stencil_source, directory / "stencil.so",
-                                   self.stencil_flags, "stencil")
+            for name, source in sources.items():
+                native.compile_library(source, directory / f"{name}.so", self.flags[name],
+                                       "pd" if source == osb_fast.SOURCE_PATH else "stencil")
         except subprocess.CalledProcessError as error:
             sys.exit(f"bench_kernel: cannot build {error.cmd}:\n{error.stderr}")
-        build = osb_fast.load(directory / "native.so")
-        if not build.available:
-            sys.exit(f"bench_kernel: {build.reason}")
-        self.kernels = {"fast": osb_fast, "native": OtherBuild(build),
-                        "stencil": Stencil(ctypes.CDLL(str(directory / "stencil.so")))}
+        self.kernels = {"fast": osb_fast}
+        for name in ("baseline", "native"):
+            build = osb_fast.load(directory / f"{name}.so")
+            if not build.available:
+                sys.exit(f"bench_kernel: {build.reason}")
+            self.kernels[name] = OtherBuild(build)
+        self.kernels["stencil"] = Stencil(ctypes.CDLL(str(directory / "stencil.so")))
 
 
 class Step:
@@ -223,18 +223,23 @@ def measure(side, m_r, compiled, repeats):
 def print_table(records, builds, repeats):
     print(f"fast: the loaded library, built with {osb_fast.build_flags()}; "
           f"runs its {osb_fast.instruction_set()} code")
-    print(f"native: osb_kernel.c built here with {' '.join(builds.native_flags)}")
-    print(f"stencil: bench_kernel_stencil.c built here with {' '.join(builds.stencil_flags)}")
+    for name, source in (("baseline", "osb_kernel.c"), ("native", "osb_kernel.c"),
+                         ("stencil", "bench_kernel_stencil.c")):
+        print(f"{name}: {source} built here with {' '.join(builds.flags[name])}")
     print(f"bond updates per second per core; step = dilatation + force pass, 2 K bonds per "
           f"point; best of {repeats}")
-    names = ("fast", "native", "stencil", "reference")
-    print(f"{'m_r':>5} {'points':>9}" + "".join(f" {name:>10}" for name in names)
-          + f" {'fast/sten':>9} {'nat/sten':>9} {'fast/nat':>9} {'fast/ref':>9}")
+    names = ("fast", "baseline", "native", "stencil", "reference")
+    ratios = (("fast/sten", "fast", "stencil"), ("fast/nat", "fast", "native"),
+              ("fast/base", "fast", "baseline"), ("nat/sten", "native", "stencil"),
+              ("fast/ref", "fast", "reference"))
+    print(f"{'m_r':>5} {'points':>9}" + "".join(f" {name:>9}" for name in names)
+          + "".join(f" {label:>9}" for label, _, _ in ratios))
     rate = {(r["kernel"], r["m_r"], r["points"]): r["bond_updates_per_s"] for r in records}
     for m_r, points in sorted({(r["m_r"], r["points"]) for r in records}):
-        fast, nat, sten, ref = (rate[name, m_r, points] for name in names)
-        print(f"{m_r:5.1f} {points:9d}" + "".join(f" {x:10.3g}" for x in (fast, nat, sten, ref))
-              + f" {fast / sten:9.2f} {nat / sten:9.2f} {fast / nat:9.2f} {fast / ref:9.1f}")
+        print(f"{m_r:5.1f} {points:9d}"
+              + "".join(f" {rate[name, m_r, points]:9.3g}" for name in names)
+              + "".join(f" {rate[a, m_r, points] / rate[b, m_r, points]:9.2f}"
+                        for _, a, b in ratios))
 
 
 def write_csv(records, path):

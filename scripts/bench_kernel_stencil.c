@@ -1,10 +1,11 @@
 /* The optimised C stencil that scripts/bench_kernel.py measures pdflow's kernel against: the
- * benchmark's OSB step (dilatation pass, then force pass; intact bonds, no pore pressure) as
- * the numpy reference computes it (pdflow/peridynamics/osb.py), in plain loops: owned rows
+ * benchmark's OSB step (dilatation pass, then force pass; intact bonds, no pore pressure) with
+ * the numpy reference's formulas (pdflow/peridynamics/osb.py), in plain loops: owned rows
  * outside, offsets in the middle, a contiguous row inside (the order that vectorises), A and
- * B formed once per point as the reference does, |xi| / 3 hoisted out of the row. The
- * benchmark builds it with -O3 -march=native -fno-math-errno: the compiler's best for this
- * CPU, FMA included, without the portability and bit-for-bit rules of osb_kernel.c.
+ * B formed at both ends of a bond (faster here than a pass that forms them once per point,
+ * as the reference does), |xi| / 3 hoisted out of the row. The benchmark builds it with -O3
+ * -march=native -fno-math-errno: the compiler's best for this CPU, FMA included, without the
+ * portability and bit-for-bit rules of osb_kernel.c.
  *
  * Arrays are ghosted, `cols` points wide, x fastest, vectors interleaved (u_x, u_y); the
  * owned block starts at (j0, i0) and is ny x nx; theta and force out are owned-shaped. */
@@ -52,22 +53,15 @@ void stencil_dilatation(ptrdiff_t cols, ptrdiff_t j0, ptrdiff_t i0, ptrdiff_t ny
 }
 
 /* f_i = sum_k beta_k V_j (t_ij + t_ji) Y / |Y| with t = A |xi| + B (e - theta |xi| / 3),
- * A = 2 (kappa - mu/3) theta / m and B = 8 mu / m (osb.internal_force); a and b are ghosted
- * scratch arrays for A and B. */
-void stencil_internal_force(ptrdiff_t rows, ptrdiff_t cols, ptrdiff_t j0, ptrdiff_t i0,
-                            ptrdiff_t ny, ptrdiff_t nx, ptrdiff_t size,
-                            const int64_t *restrict offsets, const double *restrict lengths,
-                            const double *restrict factors, double dx,
-                            const double *restrict u, const double *restrict vol,
+ * A = 2 (kappa - mu/3) theta / m and B = 8 mu / m (osb.internal_force). */
+void stencil_internal_force(ptrdiff_t cols, ptrdiff_t j0, ptrdiff_t i0, ptrdiff_t ny,
+                            ptrdiff_t nx, ptrdiff_t size, const int64_t *restrict offsets,
+                            const double *restrict lengths, const double *restrict factors,
+                            double dx, const double *restrict u, const double *restrict vol,
                             const double *restrict theta, const double *restrict inv_m,
-                            double bulk, double shear, double *restrict a, double *restrict b,
-                            double *restrict force)
+                            double bulk, double shear, double *restrict force)
 {
     const double volumetric = 2.0 * (bulk - shear / 3.0), deviatoric = 8.0 * shear;
-    for (ptrdiff_t p = 0; p < rows * cols; ++p) {
-        a[p] = volumetric * theta[p] * inv_m[p];
-        b[p] = deviatoric * inv_m[p];
-    }
     for (ptrdiff_t jj = 0; jj < ny; ++jj) {
         double *restrict f = force + 2 * jj * nx;
         for (ptrdiff_t i = 0; i < 2 * nx; ++i)
@@ -78,14 +72,16 @@ void stencil_internal_force(ptrdiff_t rows, ptrdiff_t cols, ptrdiff_t j0, ptrdif
             const double r_third = r / 3.0;
             const ptrdiff_t here = (j0 + jj) * cols + i0, there = here + dj * cols + di;
             const double *u_i = u + 2 * here, *u_j = u + 2 * there, *v_j = vol + there;
-            const double *a_i = a + here, *a_j = a + there, *b_i = b + here, *b_j = b + there;
             const double *th_i = theta + here, *th_j = theta + there;
+            const double *im_i = inv_m + here, *im_j = inv_m + there;
             for (ptrdiff_t i = 0; i < nx; ++i) {
                 double y_x, y_y, y;
                 const double e = extension(xi_x, xi_y, r, u_j[2 * i] - u_i[2 * i],
                                            u_j[2 * i + 1] - u_i[2 * i + 1], &y_x, &y_y, &y);
-                const double t_ij = a_i[i] * r + b_i[i] * (e - th_i[i] * r_third);
-                const double t_ji = a_j[i] * r + b_j[i] * (e - th_j[i] * r_third);
+                const double t_ij = volumetric * th_i[i] * im_i[i] * r
+                                    + deviatoric * im_i[i] * (e - th_i[i] * r_third);
+                const double t_ji = volumetric * th_j[i] * im_j[i] * r
+                                    + deviatoric * im_j[i] * (e - th_j[i] * r_third);
                 const double magnitude = beta * v_j[i] * (t_ij + t_ji) / y;
                 f[2 * i] += magnitude * y_x;
                 f[2 * i + 1] += magnitude * y_y;

@@ -36,11 +36,12 @@
 const char *pd_source_sha256(void) { return PD_SOURCE_SHA256; }
 const char *pd_build_flags(void) { return PD_BUILD_FLAGS; }
 
-/* Runtime dispatch, so that a portable build (SSE2 on x86-64) uses the wide vectors of the CPU
- * that runs it: each entry point is also compiled for AVX2 and AVX-512F, and the loader (an
- * ifunc) picks the best clone the CPU has. Neither target enables FMA and -ffp-contract=off
- * holds in every clone, so all clones round alike, bit for bit (tests/test_kernel.py).
- * flatten inlines the row loops into each clone, which would otherwise run baseline code.
+/* Runtime dispatch, so that a portable build (SSE2 on x86-64) uses the instruction sets of the
+ * CPU that runs it: each entry point is also compiled for AVX2 and AVX-512F, and the loader
+ * (an ifunc) picks the best clone the CPU has; setup.py chooses their vector width. Neither
+ * target enables FMA and -ffp-contract=off holds in every clone, so all clones round alike,
+ * bit for bit (tests/test_kernel.py). flatten inlines the row loops into each clone, which
+ * would otherwise run baseline code.
  * target_clones needs GCC 6 or clang 14 and an ifunc (ELF, glibc); -DPD_DISPATCH=0 builds the
  * baseline alone, which the tests compare the clones with. */
 #ifndef PD_DISPATCH

@@ -31,10 +31,9 @@ from setuptools.command.build_ext import build_ext
 # remainder of a row loop, round alike (their break decisions must agree).
 KERNEL_CFLAGS = ["-O3", "-fno-math-errno", "-ffp-contract=off"]
 USER_CFLAGS = shlex.split(os.environ.get("PDFLOW_KERNEL_CFLAGS", ""))
-# x86-64: 128-bit vectors in the OSB kernel's AVX2 and AVX-512F clones too: its passes are
-# bound by sqrt and division, whose rate per element a wider vector need not raise, while
-# 256-bit ones pay lane-crossing shuffles to split the interleaved (u_x, u_y); measured on
-# the project's machine in docs/performance.md. A -mprefer-vector-width in
+# x86-64: 128-bit vectors in the OSB kernel's AVX2 and AVX-512F clones too: 256-bit ones pay
+# lane-crossing shuffles to split the interleaved (u_x, u_y), and ran slower than the SSE2
+# baseline on the project's machine (docs/performance.md). A -mprefer-vector-width in
 # PDFLOW_KERNEL_CFLAGS wins (it comes later).
 OSB_X86_CFLAGS = (["-mprefer-vector-width=128"]
                   if platform.machine().lower() in ("x86_64", "amd64") else [])

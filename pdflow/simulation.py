@@ -183,7 +183,8 @@ def base_summary(scene, comm, grid, family):
         "grid": {"nx": grid.nx, "ny": grid.ny, "points": grid.points, "dx": grid.dx,
                  "horizon": family.horizon, "neighbours": family.size,
                  "ghost_width": grid.ghost, "quadrature": family.quadrature},
-        "pd_kernel": "compiled" if kernels.available() else "numpy reference",
+        "pd_kernel": (f"compiled ({kernels.osb_fast.instruction_set()} code)"
+                      if kernels.available() else "numpy reference"),
         "parameters": scene,
     }
 

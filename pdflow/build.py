@@ -33,6 +33,7 @@ from pdflow.observers.family_coverage import FamilyCoverage
 from pdflow.observers.event_maps import EventMaps
 from pdflow.observers.field_maps import FieldMaps
 from pdflow.observers.flow_solver import FlowSolver
+from pdflow.observers.fluid_lag import FluidLag
 from pdflow.observers.fluid_volume import FluidVolume
 from pdflow.observers.probes import Probes
 from pdflow.observers.wave_speed import WaveSpeed
@@ -49,7 +50,8 @@ from pdflow.stability import stable_step, surface_factor, undrained_stable_step
 TIP_SPEED_WINDOW = 0.02
 
 #: every observer kind, for the history's reserved column names
-OBSERVER_KINDS = (Probes, energy.Energy, CrackOpening, Crack, FluidVolume, FlowSolver)
+OBSERVER_KINDS = (Probes, energy.Energy, CrackOpening, Crack, FluidVolume, FluidLag,
+                  FlowSolver)
 
 
 def build(scene, comm):
@@ -259,6 +261,9 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
         found.append(FluidVolume(comm, flow_problem.solver.ledger,
                                  frac["volume_coupling"] if frac is not None else "unfractured",
                                  cavitation=np.isfinite(flow["min_pressure"])))
+        if frac is not None and np.isfinite(flow["min_pressure"]):
+            found.append(FluidLag(comm, grid, flow_problem,
+                                  crack_rows(crack_line(frac), grid)))
         found.append(FlowSolver(flow_problem.solver))
     for spec in scene["results"]:
         found.append(result_observer(scene, spec, grid, solid.material, poro))

@@ -69,6 +69,8 @@ class StaggeredPoroelastic(CentralDifference):
         state["nodes"].update(u_previous=self.grid.vector_array(self.u_previous),
                               pressure=self.flow.pressure(),
                               pressure_previous=self.flow.previous_pressure())
+        if self.flow.solver.vapour is not None:
+            state["nodes"]["vapour"] = self.flow.vapour()
         return state
 
     def resume(self, step_index):

@@ -132,3 +132,48 @@ def test_a_fracture_element_stores_its_film_over_the_rocks_storage():
     # a closed crack is the stiffest element: alpha_f = 1 on the rock's storage
     assert domains.stiffest_mix(0.0, 1e-12, 1 / 2.2e9, "conserved") == (1.0, 1e-12)
     assert domains.stiffest_mix(0.0, 1e-12, 1 / 2.2e9, "paper") == (1.0, 1 / 2.2e9)
+
+
+def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
+    """Under a floor an opening that no liquid reaches is vapour at the floor; liquid that
+    arrives fills the vapour first: a node keeps the floor's pressure while it holds vapour,
+    the vapour is the opening less what the liquid brought and its compression (by
+    construction, to the KSP's residual), and once it is filled the pressure rises. (Raising the pressure to the floor
+    without a vapour to fill, as before, the pressure rose with the first drop and the
+    vapour's volume never went.)"""
+    w, dt, floor = 1e-6, 1e-3, -1e5
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    flow = FlowMatrices(da_p, da_u, DX, 1e-10, 1e-3, 0.0)      # permeable: one pressure
+    band = flow.element_grid()[1] == 3
+    flow.update(band, biot=1.0)
+    solver = ThetaStep(flow, dt, 1.0, floor=floor, content_form=True)
+    p, q = da_p.createGlobalVec(), da_p.createGlobalVec()
+    u0, u1 = da_u.createGlobalVec(), da_u.createGlobalVec()
+    _, j = owned_nodes(da_u)
+    problems.set_nodal(da_u, u1, np.stack([0.0 * j, np.where(j >= 4, w, 0.0)], -1))
+    solver.step(p, None, u1, u0)                       # the opening sucks: vapour forms
+    opening = w * (NX - 1) * DX
+    vapour = solver.vapour.sum()
+    content, _ = content_of(flow, p, u1)
+    print(f"opening {opening:.4e}, vapour {vapour:.4e}, stored {content:.4e}")
+    assert np.all(p.getArray() == floor)
+    assert vapour == pytest.approx(opening + content, rel=1e-9)      # content < 0: suction
+    rate = vapour / (20 * dt)                          # fills the vapour in 20 steps
+    add_point_source(q, da_p, DX, (0.0, 0.0), (0.045, 0.035), rate, "nearest")
+    for step in range(1, 31):
+        solver.step(p, q, u1, u1)
+        content, _ = content_of(flow, p, u1)
+        left = solver.vapour.sum()
+        injected, stored, skeleton, _, cavitated = solver.ledger.local
+        assert cavitated == pytest.approx(left, rel=1e-12)
+        assert injected == pytest.approx(step * dt * rate, rel=1e-12)
+        # the balance's residual is the KSP's
+        assert abs(injected + cavitated - stored - skeleton) < 1e-6 * opening
+        assert left == pytest.approx(opening + content - injected, abs=1e-6 * opening)
+        assert np.all(p.getArray()[solver.vapour > 0.0] == floor)
+        if step == 10:
+            print(f"after 10 steps: vapour {left:.4e} of {vapour:.4e}")
+            assert 0.0 < left < vapour
+    print(f"after 30 steps: vapour {left:.3e}, p {p.getArray().min():.6g} Pa")
+    assert left == 0.0 and p.getArray().min() > floor
+    assert abs(solver.ledger.local[4]) < 1e-12 * vapour      # no vapour left in the ledger

@@ -154,6 +154,10 @@ class FlowProblem:
         excess = self.pressure()
         return excess if self.initial_pressure == 0.0 else excess + self.initial_pressure
 
+    def vapour(self):
+        """Owned vapour volume of each node under a cavitation floor, a [j, i] view."""
+        return self.solver.vapour.reshape(self.grid.ny_local, self.grid.nx_local)
+
     def previous_pressure(self):
         """Owned p^{n-1} as a [j, i] view (the solver's extrapolation reads it)."""
         return self.grid.scalar_array(self.solver.p_previous)

@@ -72,8 +72,8 @@ class ThetaStep:
     dt, theta         time step [s] and theta in [0, 1] (1: backward Euler, 0.5: Crank-Nicolson)
     dirichlet_rows    global indices of owned nodes with prescribed pressure
     dirichlet_values  their pressures [Pa], scalar or one per row
-    floor             a cavitation floor [Pa] the pressure is raised to after each solve
-                      where it falls below (None: none)
+    floor             a cavitation floor [Pa] the pressure cannot fall below: the volume it
+                      takes is vapour (``vapour``, ``_cavitate``); None: no floor
     content_form      the flow row is the rate of the fluid content (module docstring):
                       ``content_stored`` and ``content_skeleton`` receive a coefficient
                       change's jumps, and ``content_changed`` says they hold one
@@ -94,6 +94,8 @@ class ThetaStep:
         """Work vectors, the prescribed rows, and the operators the options ask for."""
         self.matrices, self.theta = matrices, float(theta)
         self.floor = floor
+        # vapour volume of each owned node under a floor [m^2]
+        self.vapour = None if floor is None else np.zeros(matrices.S.getLocalSize()[0])
         self.dt = float(dt)
         S = matrices.S
         self.A = S.duplicate(copy=False)
@@ -294,12 +296,22 @@ class ThetaStep:
         return self.iterations
 
     def _cavitate(self, p):
-        """Raise the pressure to the floor where the solve took it below (the vapour's
-        volume goes to the ledger)."""
+        """The floor as vapour, node by node (a splitting of the lag's complementarity): where
+        the solve took the pressure below the floor it is raised to it, and the volume that
+        takes, (S 1) (p_floor - p), forms vapour; where vapour is left and the pressure rose
+        above the floor, the liquid fills the vapour first and the pressure returns towards
+        the floor by what it filled. So a lag is an empty crack, filled with liquid only as
+        its vapour goes, and the fluid content less the vapour is what the flux brought."""
+        storage = self.ledger.row_sums.getArray(readonly=True)
         with p as values:
             raised = np.maximum(self.floor - values, 0.0)
-            self.ledger.record_cavitation(raised)
             values += raised
+            formed = storage * raised
+            condensed = np.minimum(self.vapour, storage * np.maximum(values - self.floor, 0.0))
+            values -= np.divide(condensed, storage, out=np.zeros_like(condensed),
+                                where=condensed > 0.0)
+            self.vapour += formed - condensed
+            self.ledger.record_cavitation(formed - condensed)
 
     def _check_convergence(self):
         reason = self.ksp.getConvergedReason()

@@ -21,9 +21,9 @@ stored and (Q^T - Q'^T) u^{n-1} to skeleton (``record_content_change``), so that
 1^T S p and skeleton 1^T Q^T u at every step: the fluid's compression and the skeleton's
 (and crack's) volume taken by fluid, with the coefficients of the step. Thus
 injected - stored - skeleton - out is the free rows' residual: the KSP's, to its
-tolerance. Under a cavitation floor (``record_cavitation``) the pressure the solve gave is
-raised to the floor where it fell below: the volume that takes, (S 1) . (p_floor - p), is the
-vapour's, ``cavitated``, and joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
+tolerance. Under a cavitation floor (``record_cavitation``) the pressure cannot fall below
+the floor: ``cavitated`` is the vapour volume present (formed where the solve fell below the
+floor, less what liquid has filled since), which joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
 The prescribed rows of S and H are kept as small matrices of those rows, so the step needs
 neither S nor H whole.
 """
@@ -88,9 +88,9 @@ class VolumeLedger:
             self.local[0] += dt * float(source.sum())
             self._residual -= dt * source[self.local_rows]
 
-    def record_cavitation(self, raised_by):
-        """The owned nodes' rise to the floor (an owned array, 0 where not raised)."""
-        self.local[4] += float(np.dot(self.row_sums.getArray(readonly=True), raised_by))
+    def record_cavitation(self, vapour_change):
+        """The owned nodes' change of vapour volume (formed less condensed) over the step."""
+        self.local[4] += float(vapour_change.sum())
 
     def record_pressure(self, dt, p_new, p_old, work):
         """The step's p^n -> p^{n+1}, with a work vector of p's layout (collective)."""

@@ -63,19 +63,26 @@ def check(sizes, proc_sizes):
             "coarse_stencils": coarse_stencils(sizes, proc_sizes)}
 
 
-def coarse_stencils(sizes, proc_sizes, dx=0.01):
-    """{levels: coarse levels with a stencil, error: largest relative difference of stencil
-    and AIJ products over them, perturbed_error: the same after one weight is changed}, or
-    None where the layout leaves a rank fewer nodes than the solid's ghost width (2)."""
-    if any(n // p < 2 for n, p in zip(sizes, proc_sizes)):
-        return None
+def heterogeneous_system(sizes, proc_sizes, dx):
+    """(FlowMatrices of smoothly varying storage and mobility with a mirror side, the
+    ThetaStep on them with the opposite side prescribed)."""
     da_p, da_u = create_dmdas(*sizes, proc_sizes=proc_sizes)
     (i0, i1), (j0, j1) = owned_element_ranges(da_p)
     ie, je = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
     flow = FlowMatrices(da_p, da_u, dx, 1e-9 * (1.0 + 0.5 * np.sin(ie + 2.0 * je)),
                         1e-10 * (1.0 + 0.9 * np.cos(3.0 * ie - je)), 1.0,
                         mirror={"left": (-1.0, 1.0)})
-    step = ThetaStep(flow, 0.05, 0.5, dirichlet_rows=side_nodes(da_p, "right"))
+    return flow, ThetaStep(flow, 0.05, 0.5, dirichlet_rows=side_nodes(da_p, "right"))
+
+
+def coarse_stencils(sizes, proc_sizes, dx=0.01):
+    """{levels: coarse levels with a stencil, error: largest relative difference of stencil
+    and AIJ products over them, perturbed_error: the same after one weight is changed}, or
+    None where the layout leaves a rank fewer nodes than the solid's ghost width (2)."""
+    if any(n // p < 2 for n, p in zip(sizes, proc_sizes)):
+        return None
+    flow, step = heterogeneous_system(sizes, proc_sizes, dx)
+    da_p = flow.da_p
     multigrid = FlowMultigrid(da_p, stencil_min_nodes=0)
     multigrid.update(step.A)
     with_stencil = [l for l, stencil in enumerate(multigrid.stencils) if stencil is not None]
@@ -125,13 +132,7 @@ def incremental_system(sizes, proc_sizes, dx=0.01):
         return None
     options = PETSc.Options("flow_")
     options["pc_type"], options["mg_stencil_min_nodes"] = "mg", "0"
-    da_p, da_u = create_dmdas(*sizes, proc_sizes=proc_sizes)
-    (i0, i1), (j0, j1) = owned_element_ranges(da_p)
-    ie, je = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1))
-    flow = FlowMatrices(da_p, da_u, dx, 1e-9 * (1.0 + 0.5 * np.sin(ie + 2.0 * je)),
-                        1e-10 * (1.0 + 0.9 * np.cos(3.0 * ie - je)), 1.0,
-                        mirror={"left": (-1.0, 1.0)})
-    step = ThetaStep(flow, 0.05, 0.5, dirichlet_rows=side_nodes(da_p, "right"))
+    flow, step = heterogeneous_system(sizes, proc_sizes, dx)
     del options["pc_type"], options["mg_stencil_min_nodes"]
     rng = np.random.default_rng(7 + 100 * PETSc.COMM_WORLD.getRank())
     for _ in range(UPDATES):

@@ -97,6 +97,12 @@ class FracturedPoroelastic(StaggeredPoroelastic):
             self.damage_to_flow.update(self.step_index, self.u_previous)
         super().advance(observe)
 
+    def checkpointed(self):
+        """A restarted run rebuilds its flow system from the checkpointed matrices, which an
+        incremental update matches to rounding only: this one rebuilds at the next step
+        too, so that both continue bit for bit."""
+        self.flow.solver.rebuild_next()
+
     def state(self):
         state = super().state()
         for group, arrays in self.damage_to_flow.state().items():

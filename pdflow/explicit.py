@@ -100,6 +100,10 @@ class CentralDifference:
         self.step_index = step_index
         self.t = self.step_index * self.dt
 
+    def checkpointed(self):
+        """Called once a checkpoint of the current step is written: a run restarted from it
+        and this one must take the same path from here on."""
+
     def observe_now(self, observe):
         """Show the state at the current t_n without advancing (one force evaluation)."""
         a = self.acceleration()

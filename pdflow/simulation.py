@@ -148,6 +148,7 @@ class Simulation:
         with self.stages("Checkpoint"):
             checkpoint.write(self.comm, path, self.scene, self.grid, self.checkpoint_state(),
                              recorder.history.columns, recorder.history.rows, **attrs)
+        model.checkpointed()
         return path
 
     def restore(self, outdir):

@@ -136,8 +136,9 @@ def test_volume_balance_of_the_injection_holds_and_shows_the_papers_gap(pdflow, 
         assert volume["crack_to_injected"] == pytest.approx(4.987, rel=0.02)
     else:
         # the crack holds what was injected, less what compression stored and the sides
-        # took: 0.857 of it (measured)
-        assert volume["crack_to_injected"] == pytest.approx(0.8566, rel=0.02)
+        # took: 0.935 of it (measured; 0.857 under the former reading, whose fracture
+        # elements stored 1/K_w over their whole area)
+        assert volume["crack_to_injected"] == pytest.approx(0.9349, rel=0.02)
         assert volume["final"]["volume_stored"] > 0.0 and volume["final"]["volume_out"] > 0.0
 
 

@@ -175,6 +175,10 @@ class ThetaStep:
         with vec as array:
             array[self._local_rows] = values
 
+    def rebuild_next(self):
+        """Build the system from the matrices at the next step, not by an update."""
+        self._built_revision = None
+
     def set_timestep(self, dt):
         """Change dt; the system matrix is rebuilt at the next step."""
         if float(dt) != self.dt:

@@ -92,14 +92,14 @@ def coarsen(da):
     return coarse, axes
 
 
-def interpolation(fine, coarse, axes, positions):
-    """The bilinear interpolation matrix from ``coarse`` (nodes at the fine indices
-    ``axes``) to ``fine`` (nodes at ``positions`` along x and y); rows: fine nodes, columns:
+def interpolation(fine, coarse, rules):
+    """The bilinear interpolation matrix from ``coarse`` to ``fine`` of the 1D ``rules``
+    along x and y (``interpolation_1d`` of the fine nodes); rows: fine nodes, columns:
     coarse nodes, PETSc orderings."""
     (xs, xe), (ys, ye) = fine.getRanges()
     nx, ny = fine.getSizes()
-    lx, rx, wx = (a[xs:xe] for a in interpolation_1d(positions[0], axes[0]))
-    ly, ry, wy = (a[ys:ye] for a in interpolation_1d(positions[1], axes[1]))
+    lx, rx, wx = (a[xs:xe] for a in rules[0])
+    ly, ry, wy = (a[ys:ye] for a in rules[1])
     # [j, i] arrays of the owned fine nodes: four (column pair, weight) terms each
     terms = []
     for cx, fx in ((lx, 1.0 - wx), (rx, wx)):
@@ -136,8 +136,8 @@ def hierarchy(da):
         if step is None:
             break
         coarse, axes = step
-        operators.append(interpolation(levels[-1], coarse, axes, positions[-1]))
         rules.append([interpolation_1d(x, points) for x, points in zip(positions[-1], axes)])
+        operators.append(interpolation(levels[-1], coarse, rules[-1]))
         positions.append([x[points] for x, points in zip(positions[-1], axes)])
         levels.append(coarse)
     return levels[::-1], operators[::-1], positions[::-1], rules[::-1]

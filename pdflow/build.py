@@ -36,6 +36,7 @@ from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_lag import FluidLag
 from pdflow.observers.fluid_volume import FluidVolume
 from pdflow.observers.probes import Probes
+from pdflow.observers.tip_bonds import TipBonds
 from pdflow.observers.wave_speed import WaveSpeed
 from pdflow.patch_test import PatchTest
 from pdflow.peridynamics import fracture, osb
@@ -253,6 +254,8 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
         found.append(crack)
         if frac["propagate"]:
             found.append(EventMaps(comm, grid, crack, crack_line(frac)))
+        if out["tip_bonds"] > 0:
+            found.append(tip_bonds_observer(frac, comm, grid, solid, out["tip_bonds"]))
         maps = {name: out[f"{name}_map_times"] for name in ("damage", "pressure")
                 if name in fields_written(scene)}
         if maps:
@@ -268,6 +271,11 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
     for spec in scene["results"]:
         found.append(result_observer(scene, spec, grid, solid.material, poro))
     return found
+
+
+def tip_bonds_observer(frac, comm, grid, solid, columns):
+    """The bond log ahead of the initial crack's right tip (on the crack line)."""
+    return TipBonds(comm, grid, solid, crack_line(frac), frac["initial_crack"]["to"], columns)
 
 
 def energy_observer(scene, comm, grid, loads):

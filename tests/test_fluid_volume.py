@@ -7,7 +7,7 @@ import pytest
 from mpi4py import MPI
 
 import mpi_flow_diffusion as problems
-from conftest import read_history, read_summary
+from conftest import read_history, read_summary, run_pdflow
 from pdflow.build import build_solid
 from pdflow.flow import domains
 from pdflow.flow.assembly import FlowMatrices, side_nodes
@@ -170,29 +170,74 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
 KGD_COARSE = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]"]
 
 
+@pytest.fixture(scope="module")
+def kgd_coarse(tmp_path_factory):
+    """kgd at 2 cm, 3 ms with extra overrides: (exit, stderr, output folder), each made once."""
+    made = {}
+
+    def run(*extra):
+        if extra not in made:
+            out = tmp_path_factory.mktemp("kgd")
+            result = run_pdflow(["run", "kgd", "-o", out,
+                                 *sum((["--set", o] for o in KGD_COARSE + list(extra)), [])])
+            made[extra] = (result.returncode, result.stderr, out)
+        return made[extra]
+    return run
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("coupling", ["fe", "pd", "pd-symmetric"])
 @pytest.mark.parametrize("volume_coupling", ["paper", "conserved"])
-def test_no_coupling_drops_the_crack_fluid_silently(pdflow, tmp_path, coupling,
-                                                    volume_coupling):
+def test_no_coupling_drops_the_crack_fluid_silently(kgd_coarse, coupling, volume_coupling):
     """kgd at 2 cm, 3 ms under each pair: the FE coupling opens the crack with the fluid
     (paper: 7.85 times what was injected, the opening unpaid; conserved: 1.079 times, the
     fluid paying the opening less the rock's compression inside the fracture elements, whose
     alpha_f = 1 counts it; measured); the PD readings, whose Eq. 2.14 cannot load a crack's
     faces, are refused (exit 2), not run with the crack fluid ignored."""
-    result = pdflow(["run", "kgd", "-o", tmp_path, *sum((["--set", o] for o in KGD_COARSE), []),
-                     "--set", f"flow.coupling={coupling}",
-                     "--set", f"fracture.volume_coupling={volume_coupling}"])
+    code, stderr, out = kgd_coarse(f"flow.coupling={coupling}",
+                                   f"fracture.volume_coupling={volume_coupling}")
     if coupling != "fe":
-        assert result.returncode == 2, result.stderr
-        assert f"flow.coupling = {coupling} cannot carry a crack's fluid" in result.stderr
-        assert not tmp_path.exists() or not any(tmp_path.iterdir())
+        assert code == 2, stderr
+        assert f"flow.coupling = {coupling} cannot carry a crack's fluid" in stderr
+        assert not any(out.iterdir())
         return
-    assert result.returncode == 0, result.stderr
-    ratio = read_summary(tmp_path)["results"]["fluid_volume"]["crack_to_injected"]
+    assert code == 0, stderr
+    ratio = read_summary(out)["results"]["fluid_volume"]["crack_to_injected"]
     print(f"{coupling} x {volume_coupling}: crack / injected {ratio:.4f}")
     expected = {"paper": 7.855, "conserved": 1.0792}[volume_coupling]
     assert ratio == pytest.approx(expected, rel=0.002)
+
+
+#: kgd's crack held at 2 x 10 cm (no growth: no column-sized jumps to time differently)
+FIXED_CRACK = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]", "fracture.propagate=false",
+               "fracture.initial_crack.from=-0.1", "fracture.initial_crack.to=0.1"]
+
+
+@pytest.mark.slow
+def test_the_crack_volume_does_not_depend_on_the_fluid_stiffness(tmp_path):
+    """Water injected into kgd's crack held at 2 x 10 cm, content form: with water ten times
+    stiffer the crack holds the same share of what was injected to 0.1 % (1.0797 and 1.0799,
+    measured; under the former reading the 1 cm kgd moved from 1.001 to 1.053: the balance was
+    two errors cancelling, one of them the fluid's compression over the whole element), the
+    fluid's compression, the rest of the ledger, falls tenfold with K_w (a film of aperture w
+    stores w / K_w), and the ledger closes to round-off at either stiffness."""
+    found = {}
+    for K_w in (2.2e9, 2.2e10):
+        out = tmp_path / f"K_w{K_w:g}"
+        result = run_pdflow(["run", "kgd", "-o", out,
+                             *sum((["--set", o] for o in FIXED_CRACK), []),
+                             "--set", f"flow.fluid_bulk_modulus={K_w}"])
+        assert result.returncode == 0, result.stderr
+        found[K_w] = {name: values[-1] for name, values in read_history(out).items()}
+    soft, stiff = found[2.2e9], found[2.2e10]
+    ratios = [h["volume_crack"] / h["volume_injected"] for h in (soft, stiff)]
+    assert ratios[0] == pytest.approx(1.0797, abs=0.0005)
+    assert abs(ratios[1] / ratios[0] - 1.0) < 0.001, ratios
+    stored = [h["volume_stored"] / h["volume_injected"] for h in (soft, stiff)]
+    assert stored[0] == pytest.approx(1.0e-3, rel=0.01)
+    assert stored[1] == pytest.approx(0.1 * stored[0], rel=0.25)
+    for h in (soft, stiff):
+        assert abs(h["volume_residual"]) < 1e-9 * h["volume_injected"]
 
 
 # -- the stable step of fractured flow -------------------------------------------------------

@@ -4,6 +4,7 @@ against its exact solution is the one the convergence study measured at that gri
 this grid the errors are large (delta is 40 % of the crack's half-length); what the test
 holds is that they do not move, and the convergence study shows them shrink with dx."""
 
+import numpy as np
 import pytest
 
 from pdflow.scene import load_scene
@@ -23,15 +24,32 @@ EXPECTED = {
             "crack volume / injected": 0.0218},
 }
 TOLERANCE = 0.01
+#: the tension run also logs its tip bonds (one run for both tests)
+EXTRA = {"griffith-tension": ["output.tip_bonds=4"]}
+
+
+@pytest.fixture(scope="module")
+def coarse_run(tmp_path_factory):
+    """Each scene's coarse run on 2 ranks, made once: (run, resolved scene)."""
+    made = {}
+
+    def run_of(name):
+        if name not in made:
+            overrides = COARSE + EXTRA.get(name, [])
+            run = run_pdflow(tmp_path_factory.mktemp(name), name, overrides, timeout=1800,
+                             ranks=2)
+            assert run.returncode == 0, run.stderr
+            made[name] = (run, load_scene(name, overrides))
+        return made[name]
+    return run_of
 
 
 @pytest.mark.slow
 @pytest.mark.mpi
 @pytest.mark.parametrize("name", list(EXPECTED))
-def test_coarse_verification_errors_are_those_of_the_convergence_study(name, tmp_path):
-    run = run_pdflow(tmp_path / name, name, COARSE, timeout=1800, ranks=2)
-    assert run.returncode == 0, run.stderr
-    rows = fracture.MEASURES[name](run, load_scene(name, COARSE))
+def test_coarse_verification_errors_are_those_of_the_convergence_study(name, coarse_run):
+    run, scene = coarse_run(name)
+    rows = fracture.MEASURES[name](run, scene)
     errors = {r["quantity"]: r["error"] for r in rows}
     assert set(errors) == set(EXPECTED[name])
     for quantity, expected in EXPECTED[name].items():
@@ -52,3 +70,32 @@ def test_kgd_scene_is_viscosity_dominated_and_quasi_static():
     l_end = fracture.kgd_exact(scene, scene["time"]["t_end"], 0.0025)["l"]
     assert l_end / scene["grid"]["dx"] == pytest.approx(40.0, rel=0.01)
     assert l_end < 0.25 * scene["domain"]["width"]
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coarse_run,
+                                                                             tmp_path):
+    """griffith-tension at 1 cm, m_r = 2: the tip column's shortest bond breaks near LEFM's
+    load (0.958 p_c), the next column's bonds all at once at 1.433 p_c, its shortest with
+    its longest: the growth load is the lattice's, not the share threshold's. The bond log
+    is the same on 3 ranks (a rank boundary through the tip columns) as on 2, and the load
+    at which the first column past the initial crack counts as cracked is the one at which
+    the crack observer saw the crack grow."""
+    run, scene = coarse_run("griffith-tension")
+    rows = fracture.tip_column_loads(run, scene)
+    assert [r["bonds"] for r in rows] == [5, 5, 5, 5]
+    tip, following = rows[0], rows[1]
+    assert tip["cracked"] == 0.0          # the initial cut's diagonals are 62.5 % of its share
+    assert tip["shortest"] == pytest.approx(0.958, abs=0.002)
+    assert tip["last"] == pytest.approx(1.025, abs=0.002)
+    assert following["shortest"] == following["last"] == following["cracked"]
+    assert following["shortest"] == pytest.approx(1.433, abs=0.002)
+    h = run.history()
+    grown = np.flatnonzero(h["crack_length"] > h["crack_length"][0] + 1e-12)[0]
+    p_c = fracture.griffith_exact(scene)
+    assert fracture.griffith_load(scene, h["time"][grown]) / p_c == following["cracked"]
+    three = run_pdflow(tmp_path / "three", "griffith-tension",
+                       COARSE + EXTRA["griffith-tension"], timeout=1800, ranks=3)
+    assert three.returncode == 0, three.stderr
+    assert three.summary()["results"]["tip_bonds"] == run.summary()["results"]["tip_bonds"]

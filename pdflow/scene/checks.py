@@ -45,6 +45,7 @@ def check_grid(dom, grid):
 def check_dynamic(scene):
     check_time(scene["time"])
     check_output(scene)
+    check_tip_bonds(scene)
     check_probes(scene)
     check_results(scene)
     check_flow(scene)
@@ -82,6 +83,16 @@ def check_output(scene):
             if not any(abs(t - s) <= 1e-9 * max(t, 1e-30) for s in out["times"]):
                 raise SceneError(f"output.{key}: {t:g} s is not one of output.times "
                                  f"{shown(out['times'])}")
+
+
+def check_tip_bonds(scene):
+    if scene["output"]["tip_bonds"] == 0:
+        return
+    frac = scene["fracture"]
+    if frac is None or frac["initial_crack"] is None:
+        raise SceneError(f"output.tip_bonds = {scene['output']['tip_bonds']}: the log is of the "
+                         "bonds ahead of fracture.initial_crack's tip; this scene has none "
+                         "(set output.tip_bonds = 0)")
 
 
 def check_probes(scene):

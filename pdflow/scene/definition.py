@@ -117,6 +117,9 @@ OUTPUT = Section({
                                       "pass over the bonds each history step)"),
     "check_every": Number(default=100, unit="steps", low=1, integer=True,
                           doc="NaN/Inf and blow-up check interval"),
+    "tip_bonds": Number(default=0, unit="columns", low=0, integer=True,
+                        doc="log when each bond across the crack line breaks in this many "
+                            "columns ahead of the initial crack's tip (results.tip_bonds)"),
     "progress_every": Number(default=2.0, unit="s of wall time", low=0.0, low_open=True),
     "checkpoint_every": Number(default=0, unit="steps", low=0, integer=True,
                                doc="write checkpoint.h5 every this many steps (0: only on "

@@ -114,6 +114,33 @@ def measure_griffith(run, scene):
                 load_at_growth(h, scene, delta))]
 
 
+def tip_column_loads(run, scene):
+    """Per column ahead of the initial tip (``output.tip_bonds``), over LEFM's load: when its
+    first bond broke, its shortest bond, its broken share reached the crack observer's
+    threshold (the column counts as cracked), and its last bond; nan for what did not break
+    (a bond broken from the start counts as broken at t = 0)."""
+    p_c, threshold = griffith_exact(scene), scene["fracture"]["crack_threshold"]
+    bonds = run.summary()["results"]["tip_bonds"]
+    rows = []
+    for column in sorted({b["column"] for b in bonds}):
+        mine = [b for b in bonds if b["column"] == column]
+        times = np.array([np.inf if b["time"] is None else b["time"] for b in mine])
+        weights = np.array([b["weight"] for b in mine])
+        shortest = min(b["length"] for b in mine)
+        order = np.argsort(times, kind="stable")
+        share = np.cumsum(weights[order]) / weights.sum()
+        cracked = times[order][np.searchsorted(share, threshold - 1e-12)]
+        short = min(t for t, b in zip(times, mine) if b["length"] == shortest)
+
+        def load(t):
+            return griffith_load(scene, t) / p_c if np.isfinite(t) else np.nan
+
+        rows.append({"column": column, "bonds": len(mine), "first": load(times.min()),
+                     "shortest": load(short), "cracked": load(cracked),
+                     "last": load(times.max())})
+    return rows
+
+
 def kgd_rate(scene):
     """Q0, the total rate of both wings: twice the half model's source."""
     return 2.0 * sum(source["rate"] for source in scene["flow"]["sources"])

@@ -65,6 +65,7 @@ def dimension(length, time, stress, si, scaled):
 DIMENSIONS = {dim.names["SI"]: dim for dim in (
     dimension(0, 0, 0, "-", "-"),
     dimension(0, 0, 0, "steps", "steps"),
+    dimension(0, 0, 0, "columns", "columns"),
     dimension(0, 0, 0, "s of wall time", "s of wall time"),
     dimension(1, 0, 0, "m", "mm"),
     dimension(0, 1, 0, "s", "ms"),

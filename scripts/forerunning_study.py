@@ -10,8 +10,15 @@ crack length and damage front at 1 ms and whether the paper's claim "the saturat
 further than the dry one under the same load" holds. Writes OUTDIR/study.csv and
 OUTDIR/study.md; runs that finished are read again.
 
+The study has a resolution axis and a time-step axis: ``--dx`` takes several grids and
+``--dt-factors`` several steps as fractions of time.dt = auto's (1: the stable bound's 0.9,
+0.5: half of it); each (variant, case, dx, dt) is one run. OUTDIR/convergence.csv holds the
+columns variant,case,dx,dt,m_r,crack_0.5ms,crack_1ms,front_0.5ms,front_1ms,events (SI), and
+``--data PATH`` writes the same table there too (docs/data/forerunning_convergence.csv).
+
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
-        [--dx 0.005] [--only VARIANT ...] [--cases dry saturated injection] [--set k=v ...]
+        [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
+        [--cases dry saturated injection] [--set k=v ...] [--data PATH]
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -30,11 +37,11 @@ sys.path.insert(0, str(ROOT))
 
 from pdflow.analysis.fronts import value_at  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
-from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
+from pdflow.verification.runs import finished_run, first_run, run_pdflow  # noqa: E402
 
 CASES = (("dry", "forerunning-dry"), ("saturated", "forerunning-saturated"),
          ("injection", "forerunning-injection"))
-TIMES = (3e-4, 6e-4, 1e-3)
+TIMES = (3e-4, 5e-4, 6e-4, 1e-3)
 
 #: variant -> (what it changes, overrides of the dry, saturated and injection runs)
 VARIANTS = {
@@ -90,7 +97,9 @@ VARIANTS = {
     "update every 10": ("the injection's flow properties follow damage every 10 steps "
                         "instead of every step", None, None, ["fracture.flow_update_every=10"]),
 }
-COLUMNS = ("variant", "case", "status", "crack_0.3ms", "crack_0.6ms", "crack_1ms",
+CONVERGENCE_COLUMNS = ("variant", "case", "dx", "dt", "m_r", "crack_0.5ms", "crack_1ms",
+                       "front_0.5ms", "front_1ms", "events")
+COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status", "crack_0.3ms", "crack_0.6ms", "crack_1ms",
            "front_0.3ms", "front_0.6ms", "front_1ms", "events", "edge_damage",
            "mean_tip_speed", "max_pressure_ahead", "wall_time")
 
@@ -134,10 +143,20 @@ def pressure_ahead(run, summary):
     return float(line[tip:].max()) if tip < line.size else float("nan")
 
 
-def measure(variant, case, run, summary):
-    row = {"variant": variant, "case": case, "status": summary["status"]}
+def time_step_overrides(out, scene_name, overrides, factor):
+    """time.dt for ``factor`` times the step time.dt = auto takes (none for 1)."""
+    if factor == 1.0:
+        return []
+    summary = first_run(out, scene_name, overrides)
+    return [f"time.dt={factor * summary['dt']!r}"]
+
+
+def measure(variant, case, run, summary, dx, factor):
+    row = {"variant": variant, "case": case, "dx": dx, "dt_factor": factor,
+           "status": summary["status"]}
     if summary["status"] != "done":
         return row
+    row.update(dt=summary["dt"], m_r=summary["parameters"]["grid"]["m_r"])
     h = run.history()
     results = summary["results"]
     for t in TIMES:
@@ -167,25 +186,29 @@ def cell(value, fmt):
 
 
 def markdown(rows, claims):
-    lines = ["| variant | case | status | crack 0.3 / 0.6 / 1 ms [m] | front 0.3 / 0.6 / 1 ms [m] "
-             "| events (edge) | mean tip speed [m/s] | max p ahead of the tip [MPa] | wall [s] |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    times = " / ".join(f"{t * 1e3:g}" for t in TIMES)
+    lines = [f"| variant | case | dx [m] | dt [s] | status | crack {times} ms [m] | "
+             f"front {times} ms [m] | events (edge) | mean tip speed [m/s] | "
+             "max p ahead of the tip [MPa] | wall [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["status"] != "done":
-            lines.append(f"| {r['variant']} | {r['case']} | {r['status']} | | | | | | |")
+            lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | | {r['status']} "
+                         "| | | | | | |")
             continue
         crack = " / ".join(cell(r[f"crack_{t * 1e3:g}ms"], ".3f") for t in TIMES)
         front = " / ".join(cell(r[f"front_{t * 1e3:g}ms"], ".3f") for t in TIMES)
         pressure = cell(None if r["max_pressure_ahead"] is None else
                         r["max_pressure_ahead"] / 1e6, ".3g")
-        lines.append(f"| {r['variant']} | {r['case']} | done | {crack} | {front} | "
+        lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | {r['dt']:.3g} | done | "
+                     f"{crack} | {front} | "
                      f"{r['events']} ({r['edge_damage']}) | {cell(r['mean_tip_speed'], '.4g')} | "
                      f"{pressure} | {r['wall_time']:.0f} |")
     lines += ["", "| variant | what it changes | saturated / dry crack at 1 ms | "
               "saturated / dry front at 1 ms | saturated further (the paper's claim) |",
               "|---|---|---|---|---|"]
-    for variant, c in claims.items():
-        what = VARIANTS[variant][0]
+    for variant, (name, c) in claims.items():
+        what = VARIANTS[name][0]
         if c is None:
             lines.append(f"| {variant} | {what} | - | - | - |")
         else:
@@ -194,40 +217,63 @@ def markdown(rows, claims):
     return "\n".join(lines)
 
 
+def run_folder(outdir, variant, case, dx, factor):
+    name = f"{variant.replace(' ', '-')}-{case}-dx{dx:g}"
+    return outdir / (name if factor == 1.0 else f"{name}-dt{factor:g}")
+
+
+def write_csv(path, rows, columns):
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="pdflow-out/forerunning-study")
     parser.add_argument("--ranks", type=int, default=2)
-    parser.add_argument("--dx", type=float, default=0.005)
+    parser.add_argument("--dx", type=float, nargs="+", default=[0.005])
+    parser.add_argument("--dt-factors", type=float, nargs="+", default=[1.0],
+                        help="time steps as fractions of time.dt = auto's")
     parser.add_argument("--only", nargs="*", default=list(VARIANTS))
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--cases", nargs="*", default=[case for case, _ in CASES],
                         help="the cases to run (the claim needs dry and saturated)")
+    parser.add_argument("--data", help="also write the convergence table here")
     args = parser.parse_args()
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     rows, claims = [], {}
-    for variant in args.only:
-        _, *per_case = VARIANTS[variant]
-        found = []
-        for (case, scene_name), extra in zip(CASES, per_case):
-            if extra is None or case not in args.cases:   # not this variant's, or not asked
-                continue
-            overrides = coarse(args.dx, case) + args.set + extra
-            slug = variant.replace(" ", "-")
-            run, summary = run_one(outdir / f"{slug}-{case}", scene_name, overrides,
-                                   args.ranks)
-            found.append(measure(variant, case, run, summary))
-            print(json.dumps(found[-1]), flush=True)
-        # a variant that leaves the dry case alone compares with the default's dry run
-        default_dry = [r for r in rows if r["variant"] == "default" and r["case"] == "dry"]
-        claims[variant] = claim(found if any(r["case"] == "dry" for r in found)
-                                else default_dry + found)
-        rows += [r for r in found if r["variant"] == variant]
-    with open(outdir / "study.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
+    for dx in args.dx:
+        for factor in args.dt_factors:
+            for variant in args.only:
+                _, *per_case = VARIANTS[variant]
+                found = []
+                for (case, scene_name), extra in zip(CASES, per_case):
+                    if extra is None or case not in args.cases:   # not this variant's
+                        continue
+                    out = run_folder(outdir, variant, case, dx, factor)
+                    overrides = coarse(dx, case) + args.set + extra
+                    overrides += time_step_overrides(out.with_name(out.name + "-probe"),
+                                                     scene_name, overrides, factor)
+                    run, summary = run_one(out, scene_name, overrides, args.ranks)
+                    found.append(measure(variant, case, run, summary, dx, factor))
+                    print(json.dumps(found[-1]), flush=True)
+                # a variant that leaves the dry case alone compares with the default's dry run
+                default_dry = [r for r in rows if r["variant"] == "default" and
+                               r["case"] == "dry" and r["dx"] == dx and r["dt_factor"] == factor]
+                label = variant if (len(args.dx), len(args.dt_factors)) == (1, 1) else \
+                    f"{variant} (dx {dx:g}, dt x {factor:g})"
+                claims[label] = (variant, claim(found if any(r["case"] == "dry" for r in found)
+                                                else default_dry + found))
+                rows += [r for r in found if r["variant"] == variant]
+    write_csv(outdir / "study.csv", rows, COLUMNS)
+    done = [r for r in rows if r["status"] == "done"]
+    write_csv(outdir / "convergence.csv", done, CONVERGENCE_COLUMNS)
+    if args.data:
+        Path(args.data).parent.mkdir(parents=True, exist_ok=True)
+        write_csv(args.data, done, CONVERGENCE_COLUMNS)
     text = markdown(rows, claims)
     (outdir / "study.md").write_text(text + "\n")
     print(text)

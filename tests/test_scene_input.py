@@ -75,11 +75,13 @@ def test_yaml_numbers_without_a_signed_exponent_are_floats():
 
 
 @pytest.mark.slow
-def test_every_builtin_scene_validates_and_shows(pdflow):
+def test_every_builtin_scene_validates_and_shows(pdflow, tmp_path):
     for name in builtin_names():
         load_scene(name)
     shown = pdflow(["show", "elastic-wave", "--set", "grid.m_r=3"])
     assert shown.returncode == 0
-    assert load_scene("elastic-wave", ["grid.m_r=3"]) == parse_yaml(shown.stdout)
+    assert parse_yaml(shown.stdout)["grid"]["m_r"] == 3
+    (tmp_path / "shown.yaml").write_text(shown.stdout)
+    assert load_scene("elastic-wave", ["grid.m_r=3"]) == load_scene(str(tmp_path / "shown.yaml"))
     listed = pdflow(["scenes"])
     assert [line.split()[0] for line in listed.stdout.splitlines()] == builtin_names()

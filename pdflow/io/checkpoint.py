@@ -34,7 +34,7 @@ from petsc4py import PETSc
 
 from pdflow.errors import SceneError
 from pdflow.io.store import element_block, h5py_is_parallel, node_block, open_store, read_block
-from pdflow.scene import dump_scene
+from pdflow.scene.yaml_io import complete_text
 import h5py  # noqa: E402  (after pdflow.io.store, which picks h5py's MPI build)
 
 FILE_NAME = "checkpoint.h5"
@@ -42,8 +42,9 @@ FORMAT, VERSION = "pdflow-checkpoint", 1
 
 
 def scene_hash(scene):
-    """sha256 of the resolved scene as YAML: what a checkpoint must belong to."""
-    return hashlib.sha256(dump_scene(scene).encode("utf-8")).hexdigest()
+    """sha256 of the resolved scene as YAML, every field written: what a checkpoint must
+    belong to."""
+    return hashlib.sha256(complete_text(scene).encode("utf-8")).hexdigest()
 
 
 def columns_per_node(mat):

@@ -67,6 +67,8 @@ class Number:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(f"{path} = {shown(value)}: must be {kind}{self.where_allowed()}")
         number = as_float(value, path)
+        if is_unset(self, number):
+            return self.default
         if not math.isfinite(number):
             raise SceneError(f"{path} = {shown(value)}: must be a finite number"
                              f"{self.where_allowed()}")
@@ -118,6 +120,8 @@ class Choice:
     doc: str = ""
 
     def check(self, value, path):
+        if is_unset(self, value):
+            return value
         if value not in self.choices:
             hint = difflib.get_close_matches(str(value), self.choices, n=1)
             more = f" (did you mean {hint[0]!r}?)" if hint else ""
@@ -286,6 +290,37 @@ class Tagged:
         kind = Choice(tuple(self.variants)).check(value[self.tag], f"{path}.{self.tag}")
         rest = {k: v for k, v in value.items() if k != self.tag}
         return {self.tag: kind, **self.variants[kind].check(rest, path)}
+
+
+def is_unset(node, value):
+    """Whether ``value`` is the unset default of a field that has one: a NaN (not given) or
+    an infinite bound of a number, None of a choice. A scene file may leave such a field out
+    or write that default (.nan, -.inf, null), as resolved scenes were once written."""
+    if isinstance(node, NumberOr):
+        return is_unset(node.number, value)
+    if isinstance(node, Choice):
+        return node.default is None and value is None
+    if not isinstance(node, Number) or not isinstance(node.default, float) or \
+            math.isfinite(node.default):
+        return False
+    if isinstance(value, bool) or not isinstance(value, float):
+        return False
+    return value == node.default or (math.isnan(value) and math.isnan(node.default))
+
+
+def without_unset(node, value):
+    """A resolved ``value`` of ``node`` without the fields at their unset default
+    (``is_unset``): what a scene file need not say."""
+    if isinstance(node, Tagged) and isinstance(value, dict) and value.get(node.tag) in \
+            node.variants:
+        return without_unset(node.variants[value[node.tag]], value)
+    if isinstance(node, ListOf) and isinstance(value, list):
+        return [without_unset(node.item, v) for v in value]
+    if isinstance(node, Section) and isinstance(value, dict):
+        fields = node.fields
+        return {key: without_unset(fields[key], v) if key in fields else v
+                for key, v in value.items() if not (key in fields and is_unset(fields[key], v))}
+    return value
 
 
 def validate_node(node, value, path):

@@ -1,5 +1,6 @@
 """Scene files as YAML: reading a file or a built-in scene by name, parsing it with every
-YAML failure as a one-line SceneError, and writing a resolved scene back."""
+YAML failure as a one-line SceneError, and writing a resolved scene back in a form that
+loads again to the same scene (and the same hash)."""
 
 import os
 import re
@@ -9,7 +10,8 @@ from importlib import resources
 import yaml
 
 from pdflow.errors import SceneError
-from pdflow.scene.schema import shown
+from pdflow.scene.definition import SCENE
+from pdflow.scene.schema import shown, without_unset
 
 BUILTIN_PACKAGE = "pdflow.scene.builtin"
 
@@ -139,5 +141,12 @@ def read_raw(name_or_path):
 
 
 def dump_scene(scene):
-    """The resolved scene as YAML text (infinite bounds written as .inf)."""
+    """The resolved scene as YAML that ``load_scene`` reads back to the same scene: the
+    fields at an unset default (a NaN, an infinite bound, None) are left out."""
+    return yaml.safe_dump(without_unset(SCENE, scene), sort_keys=False, default_flow_style=None)
+
+
+def complete_text(scene):
+    """The resolved scene as YAML with every field, unset ones too (.nan, -.inf, null): the
+    text its hash is of, so that the hashes of earlier runs and checkpoints still match."""
     return yaml.safe_dump(scene, sort_keys=False, default_flow_style=None)

@@ -1,6 +1,7 @@
 """The errors pdflow reports to a user, each with the exit code the CLI gives it.
 
-A user error (bad scene, unstable time step) is a ``SceneError`` and exits 2 with one line;
+A user error (bad scene, unstable time step) is a ``SceneError`` and exits 2 with one line,
+as does a ``RunOutputError`` (a folder given as a run that is none);
 a run that goes numerically wrong is an ``InstabilityError`` and exits 3 with a diagnosis.
 Anything else is a bug or an environment problem and exits 1 with a traceback. An error
 raised during a run also carries its facts as data (``facts``), which summary.json keeps
@@ -26,6 +27,14 @@ class PdflowError(Exception):
 
 class SceneError(PdflowError):
     """The scene (file, ``--set`` override or combination of fields) is not valid."""
+
+    exit_code = 2
+    kind = "bad-input"
+
+
+class RunOutputError(PdflowError):
+    """A run's output folder cannot be read as one: missing, not a run, or without what the
+    command needs."""
 
     exit_code = 2
     kind = "bad-input"

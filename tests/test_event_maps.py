@@ -45,17 +45,19 @@ def test_event_maps_hold_the_whole_field_at_each_event_on_1_2_and_3_ranks(tmp_pa
 
 
 def test_events_found_at_one_step_share_a_panel_with_all_their_zones():
-    from pdflow.observers.event_maps import EventMaps
+    from pdflow.observers.event_maps import EventMaps, panels
     maps = EventMaps.__new__(EventMaps)
+    maps.x, maps.y = np.arange(3.0), np.arange(2.0)
     first, second = np.zeros((2, 3)), np.ones((2, 3))
     event = {"tip": 0.2, "zone_end": 0.0}
     maps.kept = [(0.1, 2e-4, dict(event, zone_start=0.3, zone_end=0.32), second),
                  (0.05, 1e-4, dict(event, zone_start=0.25, zone_end=0.26), first),
                  (0.2, 2e-4, dict(event, zone_start=0.4, zone_end=0.43), second)]
-    panels = maps.panels()
-    assert [t for t, _, _, _ in panels] == [1e-4, 2e-4]
-    assert panels[0][1] is first and panels[1][1] is second
-    assert panels[1][3] == [(0.3, 0.32), (0.4, 0.43)]
+    shown = panels(maps.record())
+    assert [t for t, _, _, _ in shown] == [1e-4, 2e-4]
+    np.testing.assert_array_equal(shown[0][1], first)
+    np.testing.assert_array_equal(shown[1][1], second)
+    assert shown[1][3] == [(0.3, 0.32), (0.4, 0.43)]
 
 
 def test_an_event_window_reaches_a_far_zone_while_keeping_the_tip():

@@ -108,7 +108,7 @@ def length_at(times, lengths, instants):
     return lengths[np.clip(index, 0, len(lengths) - 1)]
 
 
-def plot_crack_lengths(path, cases):
+def plot_crack_lengths(path, cases, title=None):
     """Crack length of the half model against time for several cases in one panel (the
     paper's Fig. 6.6).
 
@@ -147,6 +147,8 @@ def plot_crack_lengths(path, cases):
         if marks.size:
             ax.plot(marks, length_at(times, lengths, marks), "o", color=color, ms=6,
                     gid=f"{label}:marks")
+    if title:
+        ax.set_title(title, fontsize="medium")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("crack length, damage front (half model) [m]")
     ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))

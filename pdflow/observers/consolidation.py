@@ -9,6 +9,9 @@ from pdflow.analysis import plots
 from pdflow.observers.base import Observer
 
 
+FIGURE = "consolidation.png"
+
+
 class ConsolidationError(Observer):
     """``column``: the exact solution (``analysis.consolidation.Column``); ``probes``:
     {"u_top": (probe name, height), "p_bottom": (probe name, height)}, heights of the
@@ -55,7 +58,7 @@ class ConsolidationError(Observer):
         if self.exact_curves is None:       # a run that did not finish has no errors
             return
         exact_times, exact = self.exact_curves
-        plots.plot_against_exact(os.path.join(outdir, "consolidation.png"),
+        plots.plot_against_exact(os.path.join(outdir, FIGURE),
                                  history.column("time"),
                                  {name: history.column(name) for name in exact},
                                  exact_times, exact, self.title)

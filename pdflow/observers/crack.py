@@ -24,6 +24,20 @@ from pdflow.observers.base import Observer
 from pdflow.peridynamics import fracture
 
 
+FIGURE = "crack_length.png"
+
+
+def crack_case(label, times, lengths, fronts, events, marks):
+    """One run's curves of the crack-length figure (``fracture_plots.plot_crack_lengths``)."""
+    return {"label": label, "times": times, "lengths": lengths, "fronts": fronts,
+            "events": events, "marks": marks}
+
+
+def draw(outdir, cases, title=None):
+    """crack_length.png of one run or several (``crack_case``); the figure."""
+    return fracture_plots.plot_crack_lengths(os.path.join(outdir, FIGURE), cases, title)
+
+
 class Crack(Observer):
     """``line_y``: the crack line; ``critical_stretch``: the summary's record of s_c (used,
     formula, the consistent and the printed values); ``marks``: times marked on the curve."""
@@ -101,11 +115,8 @@ class Crack(Observer):
 
     def plot(self, outdir, history):
         times, lengths = self.tracker.lengths()
-        fracture_plots.plot_crack_lengths(
-            os.path.join(outdir, "crack_length.png"),
-            [{"label": self.label, "times": times, "lengths": lengths,
-              "fronts": self.tracker.fronts(), "events": self.tracker.events(),
-              "marks": self.marks}])
+        draw(outdir, [crack_case(self.label, times, lengths, self.tracker.fronts(),
+                                 self.tracker.events(), self.marks)])
 
     def state(self):
         return self.tracker.to_dict()

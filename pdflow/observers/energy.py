@@ -16,6 +16,9 @@ from pdflow.analysis import plots
 from pdflow.observers.base import Observer
 
 
+FIGURE = "energy.png"
+
+
 def measure(loaded, saturated, fluid_driven, loads_from_start, fractured, damped=False):
     """(what the energy result measures: "drift", "balance" or None, the note saying how or
     why not)."""
@@ -102,5 +105,5 @@ class Energy(Observer):
         return [f"energy: no drift or balance ({e['reason']})"]
 
     def plot(self, outdir, history):
-        plots.plot_energy(os.path.join(outdir, "energy.png"), history.column("time"),
+        plots.plot_energy(os.path.join(outdir, FIGURE), history.column("time"),
                           history.column("kinetic_energy"), history.column("strain_energy"))

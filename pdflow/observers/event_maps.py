@@ -20,6 +20,10 @@ from pdflow.observers.field_maps import tip_window
 #: the most events drawn
 KEEP = 6
 
+FIGURE, RECORD = "damage_event_maps.png", "damage_event_maps.npz"
+#: what the record keeps of each event
+EVENT_KEYS = ("tip", "zone_start", "zone_end")
+
 
 class EventMaps(Observer):
     """``crack``: the run's crack observer (sampled before this one), whose tracker detects
@@ -62,28 +66,41 @@ class EventMaps(Observer):
         self.kept.sort(key=lambda k: (-k[0], k[1]))
         del self.kept[KEEP:]
 
-    def panels(self):
-        """One panel per event time (events found at one step share it): (time, field, tip,
-        zones), in time order."""
-        by_time = {}
-        for _, t, event, field in self.kept:
-            panel = by_time.setdefault(t, (t, field, event["tip"], []))
-            panel[3].append((event["zone_start"], event["zone_end"]))
-        return [by_time[t] for t in sorted(by_time)]
+    def record(self):
+        """What the maps show, as saved in damage_event_maps.npz: x, y, and per kept event
+        (in time order) its damage field, time, tip and zone."""
+        chosen = sorted(self.kept, key=lambda k: k[1])
+        return {"x": self.x, "y": self.y, "damage": np.array([k[3] for k in chosen]),
+                "time": np.array([k[1] for k in chosen]),
+                **{key: np.array([k[2][key] for k in chosen]) for key in EVENT_KEYS}}
 
     def plot(self, outdir, history):
         if not self.kept:
             return
-        chosen = sorted(self.kept, key=lambda k: k[1])
-        np.savez_compressed(os.path.join(outdir, "damage_event_maps.npz"),
-                            x=self.x, y=self.y, damage=np.array([k[3] for k in chosen]),
-                            **{key: np.array([k[2][key] for k in chosen])
-                               for key in ("time", "tip", "zone_start", "zone_end")})
-        panels = self.panels()
-        fracture_plots.plot_field_maps(
-            os.path.join(outdir, "damage_event_maps.png"), self.x, self.y,
-            {t: field for t, field, _, _ in panels}, "damage", "viridis",
-            windows=[tip_window(tip, self.grid.nx * self.grid.dx, max(end for _, end in zones))
-                     for _, _, tip, zones in panels],
-            marks=[{"tip": tip, "zones": zones, "y": self.line_y} for _, _, tip, zones in panels],
-            norm=fracture_plots.damage_norm())
+        record = self.record()
+        np.savez_compressed(os.path.join(outdir, RECORD), **record)
+        draw(outdir, record, self.grid.nx * self.grid.dx, self.line_y)
+
+
+def panels(record):
+    """One panel per event time of a record (events found at one step share it): (time,
+    field, tip, zones), in time order."""
+    by_time = {}
+    for k, t in enumerate(record["time"]):
+        panel = by_time.setdefault(float(t), (float(t), record["damage"][k],
+                                              float(record["tip"][k]), []))
+        panel[3].append((float(record["zone_start"][k]), float(record["zone_end"][k])))
+    return [by_time[t] for t in sorted(by_time)]
+
+
+def draw(outdir, record, width, line_y):
+    """damage_event_maps.png of a record (``EventMaps.record``, or the .npz read back) on a
+    body ``width`` wide with the crack along ``line_y``."""
+    shown = panels(record)
+    fracture_plots.plot_field_maps(
+        os.path.join(outdir, FIGURE), record["x"], record["y"],
+        {t: field for t, field, _, _ in shown}, "damage", "viridis",
+        windows=[tip_window(tip, width, max(end for _, end in zones))
+                 for _, _, tip, zones in shown],
+        marks=[{"tip": tip, "zones": zones, "y": line_y} for _, _, tip, zones in shown],
+        norm=fracture_plots.damage_norm())

@@ -35,6 +35,42 @@ def read_times(path):
         return f["times"][()]
 
 
+def maps_wanted(output, fields):
+    """{field: the times of its maps (empty: every output)} of the mapped fields among the
+    ``fields`` written, from the scene's ``output`` section."""
+    return {name: output[f"{name}_map_times"] for name in MAPS if name in fields}
+
+
+def framing(t, times, lengths, events, width, line_y):
+    """(x window, marks) of the map at time t, from the crack record: the main tip's length
+    at each of ``times`` and the forerunning ``events``."""
+    k = max(int(np.searchsorted(times, t * (1.0 + 1e-12), side="right")) - 1, 0)
+    tip = float(lengths[k]) if len(lengths) else 0.0
+    zones = [(e["zone_start"], e["zone_end"]) for e in events
+             if e["time"] <= t and (e["joined_at"] is None or e["joined_at"] > t)]
+    return tip_window(tip, width), {"tip": tip, "zones": zones, "y": line_y}
+
+
+def draw(outdir, h5, x, y, wanted, frame):
+    """<field>_maps.png in outdir of each ``wanted`` field (``maps_wanted``) of the fields.h5
+    ``h5``, each map framed by ``frame(t)`` -> (x window, marks)."""
+    output_times = list(read_times(h5))
+    for name, times in wanted.items():
+        label, cmap, limits = MAPS[name]
+        # outputs fall on whole steps: take the written time nearest each wanted one
+        nearest = sorted({int(np.argmin(np.abs(np.subtract(output_times, t))))
+                          for t in (times or output_times)})
+        maps = {output_times[k]: read_field(h5, name, k) for k in nearest}
+        if name == "pressure":      # a diverging scale centred on 0: suction reads blue
+            largest = max(float(np.abs(field).max()) for field in maps.values())
+            limits = (-largest, largest)
+        framed = [frame(t) for t in maps]
+        fracture_plots.plot_field_maps(
+            os.path.join(outdir, f"{name}_maps.png"), x, y, maps, label, cmap, *limits,
+            windows=[w for w, _ in framed], marks=[m for _, m in framed],
+            norm=fracture_plots.damage_norm() if name == "damage" else None)
+
+
 class FieldMaps(Observer):
     """``wanted``: {field: the times of its maps (empty: every output)} of the fields that
     are written; ``crack``: the run's crack observer, whose record places the windows and
@@ -52,26 +88,8 @@ class FieldMaps(Observer):
         """The x window and the marks of the map at time t, from the crack record."""
         tracker = self.crack.tracker
         times, lengths = tracker.lengths()
-        k = max(int(np.searchsorted(times, t * (1.0 + 1e-12), side="right")) - 1, 0)
-        tip = float(lengths[k]) if lengths.size else 0.0
-        zones = [(e["zone_start"], e["zone_end"]) for e in tracker.events()
-                 if e["time"] <= t and (e["joined_at"] is None or e["joined_at"] > t)]
-        return tip_window(tip, self.width), {"tip": tip, "zones": zones, "y": self.line_y}
+        return framing(t, times, lengths, tracker.events(), self.width, self.line_y)
 
     def plot(self, outdir, history):
-        h5 = os.path.join(outdir, "fields.h5")
-        output_times = list(read_times(h5))
-        for name, times in self.wanted.items():
-            label, cmap, limits = MAPS[name]
-            # outputs fall on whole steps: take the written time nearest each wanted one
-            nearest = sorted({int(np.argmin(np.abs(np.subtract(output_times, t))))
-                              for t in (times or output_times)})
-            maps = {output_times[k]: read_field(h5, name, k) for k in nearest}
-            if name == "pressure":      # a diverging scale centred on 0: suction reads blue
-                largest = max(float(np.abs(field).max()) for field in maps.values())
-                limits = (-largest, largest)
-            framing = [self.window_and_marks(t) for t in maps]
-            fracture_plots.plot_field_maps(
-                os.path.join(outdir, f"{name}_maps.png"), self.x, self.y, maps, label, cmap,
-                *limits, windows=[w for w, _ in framing], marks=[m for _, m in framing],
-                norm=fracture_plots.damage_norm() if name == "damage" else None)
+        draw(outdir, os.path.join(outdir, "fields.h5"), self.x, self.y, self.wanted,
+             self.window_and_marks)

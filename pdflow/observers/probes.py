@@ -20,6 +20,13 @@ FIELD_COMPONENT = {"u_x": ("displacement", 0), "u_y": ("displacement", 1),
                    "damage": ("damage", None)}
 
 
+FIGURE = "probes.png"
+
+
+def probes_title(scene_name):
+    return f"{scene_name}: probes"
+
+
 class Probes(Observer):
     """The scene's probes, located once on their owning ranks; ``reserved``: the history
     columns the other observers may write, which no probe may be named."""
@@ -53,5 +60,5 @@ class Probes(Observer):
         if not self.probes:
             return
         series = {name: history.column(name) for name in self.names}
-        plots.plot_probes(os.path.join(outdir, "probes.png"), history.column("time"),
-                          self.probes, series, self.title)
+        plots.plot_probes(os.path.join(outdir, FIGURE), history.column("time"), self.probes,
+                          series, self.title)

@@ -7,13 +7,18 @@ check and the list of observers. Building validates what can only be checked onc
 discretisation exists (the stable time step, the flow's undrained stiffening, probe names
 against the history's columns) and does no I/O, so a scene that fails here leaves no output
 behind.
+
+The module is callable, ``pdflow.build(scene)`` being ``build``, the notebook's verb
+(docs/api.md), which shares the module's name.
 """
 
 import math
+import sys
+import types
 
 import numpy as np
 
-from pdflow import health, observers
+from pdflow import health, observers, parallel
 from pdflow.analysis.consolidation import Column
 from pdflow.analysis.fracture_exact import rayleigh_speed
 from pdflow.coupling import DamageToFlow, FracturedPoroelastic, StaggeredPoroelastic
@@ -31,11 +36,11 @@ from pdflow.observers.crack import Crack
 from pdflow.observers.crack_opening import CrackOpening, crack_rows
 from pdflow.observers.family_coverage import FamilyCoverage
 from pdflow.observers.event_maps import EventMaps
-from pdflow.observers.field_maps import FieldMaps
+from pdflow.observers.field_maps import FieldMaps, maps_wanted
 from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_lag import FluidLag
 from pdflow.observers.fluid_volume import FluidVolume
-from pdflow.observers.probes import Probes
+from pdflow.observers.probes import Probes, probes_title
 from pdflow.observers.wave_speed import WaveSpeed
 from pdflow.patch_test import PatchTest
 from pdflow.peridynamics import fracture, osb
@@ -54,8 +59,9 @@ OBSERVER_KINDS = (Probes, energy.Energy, CrackOpening, Crack, FluidVolume, Fluid
                   FlowSolver)
 
 
-def build(scene, comm):
-    """The runnable object for the scene's study."""
+def build(scene, comm=None):
+    """The runnable object for the scene's study, on ``comm`` (default: all ranks)."""
+    comm = parallel.world() if comm is None else comm
     if scene["study"] == "patch-test":
         grid, family, solid = build_solid(scene, comm)
         return PatchTest(scene, comm, grid, family, solid)
@@ -240,7 +246,7 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
     """The scene's observers, in the order of their history columns."""
     out, flow, frac = scene["output"], scene["flow"], scene["fracture"]
     found = [FamilyCoverage(comm, grid, solid),
-             Probes(comm, grid, scene["probes"], f"{scene['name']}: probes",
+             Probes(comm, grid, scene["probes"], probes_title(scene["name"]),
                     observers.reserved_columns(OBSERVER_KINDS))]
     if out["energy"]:
         found.append(energy_observer(scene, comm, grid, loads))
@@ -253,8 +259,7 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
         found.append(crack)
         if frac["propagate"]:
             found.append(EventMaps(comm, grid, crack, crack_line(frac)))
-        maps = {name: out[f"{name}_map_times"] for name in ("damage", "pressure")
-                if name in fields_written(scene)}
+        maps = maps_wanted(out, fields_written(scene))
         if maps:
             found.append(FieldMaps(grid, maps, crack, crack_line(frac)))
     if flow is not None:
@@ -295,22 +300,37 @@ def critical_stretch_record(scene, solid):
 
 def result_observer(scene, spec, grid, material, poro):
     """The observer of one entry of the scene's ``results``."""
-    probe = {p["name"]: p for p in scene["probes"]}
     if spec["type"] == "wave-speed":
+        probe = {p["name"]: p for p in scene["probes"]}
         near, far = spec["probes"][:2]
         distance = float(np.hypot(*np.subtract(probe[far]["at"], probe[near]["at"])))
         return WaveSpeed(near, far, distance, material.p_wave_speed)
-    heights = {key: (name, probe_height(probe[name], grid))
+    return consolidation_error(scene, spec, grid.dx, grid.ny, material, poro)
+
+
+def consolidation_error(scene, spec, dx, ny, material, poro):
+    """The consolidation-error observer of ``spec`` on a grid of spacing dx and ny rows."""
+    probe = {p["name"]: p for p in scene["probes"]}
+    heights = {key: (name, probe_height(probe[name], dx, ny))
                for key, name in (("u_top", spec["displacement_probe"]),
                                  ("p_bottom", spec["pressure_probe"]))}
     return ConsolidationError(exact_column(scene, material, poro), heights, spec["inversion"],
                               scene["name"])
 
 
-def probe_height(probe, grid):
+def consolidation_errors(scene, dx, ny):
+    """The scene's consolidation-error observers without the grid they ran on, for a
+    finished run's figure drawn again (``pdflow.run_figures``)."""
+    flow = scene["flow"]
+    poro = poro_properties(flow) if flow is not None else None
+    return [consolidation_error(scene, spec, dx, ny, material_of(scene), poro)
+            for spec in scene["results"] if spec["type"] == "consolidation-error"]
+
+
+def probe_height(probe, dx, ny):
     """y of the material point a probe reads (the exact solution is taken there)."""
-    j = min(max(int(np.floor(probe["at"][1] / grid.dx)), 0), grid.ny - 1)
-    return (j + 0.5) * grid.dx
+    j = min(max(int(np.floor(probe["at"][1] / dx)), 0), ny - 1)
+    return (j + 0.5) * dx
 
 
 def exact_column(scene, material, poro):
@@ -320,3 +340,13 @@ def exact_column(scene, material, poro):
         (poro.biot, poro.storage, poro.mobility)
     return Column(L=scene["domain"]["height"], E_c=material.constrained_modulus, alpha=alpha,
                   S=S, rho=material.rho, mobility=mobility, P_s=-top["value"][1])
+
+
+class CallableModule(types.ModuleType):
+    """This module, which called is ``build`` (the module docstring)."""
+
+    def __call__(self, scene, comm=None):
+        return build(scene, comm)
+
+
+sys.modules[__name__].__class__ = CallableModule

@@ -1,4 +1,4 @@
-"""The command line: ``python -m pdflow run|scenes|show|doctor``.
+"""The command line: ``python -m pdflow run|scenes|show|plot|compare|doctor``.
 
 PETSc options share the command line: every token that is not pdflow's own goes to
 ``petsc4py.init`` before the first PETSc import, so ``-log_view`` or ``-flow_ksp_type cg``
@@ -9,8 +9,12 @@ value would otherwise swallow it).
 ``output.checkpoint_every`` steps and on a stop signal) with the same scene and ``--set``
 options, at any MPI size, appending to OUTDIR's history.csv and fields.h5.
 
+``plot RUN [RUN ...]`` draws a finished run's figures again, or several runs' histories on
+shared axes; ``compare RUN_A RUN_B`` prints what differs between two runs and exits 0 if
+their histories are equal to the tolerance, 1 if not.
+
 Exit codes: 0 done, 2 bad input (scene, override, unstable dt, a checkpoint missing or of
-another scene), 3 the run went numerically unstable, 4 interrupted by SIGTERM, SIGINT or
+another scene, a folder given as a run that is none), 3 the run went numerically unstable, 4 interrupted by SIGTERM, SIGINT or
 SIGUSR1 (at the end of a step, checkpoint written: continue with --restart), 1 anything else.
 """
 
@@ -19,8 +23,11 @@ import os
 import sys
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_UNSTABLE, EXIT_INTERRUPTED = 0, 1, 2, 3, 4
+EXIT_DIFFERENT = 1          # compare: the runs differ beyond the tolerance
 
-OPTIONS_WITH_VALUE = ("-o", "--output", "--set", "--dt")
+PLOTS_FOLDER = "pdflow-out/plots"
+
+OPTIONS_WITH_VALUE = ("-o", "--output", "--set", "--dt", "--rtol", "--atol")
 FLAGS = ("-h", "--help", "--restart")
 
 
@@ -77,6 +84,22 @@ def parser():
     show = sub.add_parser("show", help="print a resolved scene as YAML")
     show.add_argument("scene", nargs="?", default=None)
     add_set_option(show)
+    plot = sub.add_parser("plot", help="draw finished runs' figures: one run's again, or "
+                                       "several runs' histories on shared axes")
+    plot.add_argument("runs", nargs="+", metavar="RUN", help="a run's output folder")
+    plot.add_argument("-o", "--output", default=None,
+                      help="folder of the figures (default: the run's own folder; for several "
+                           f"runs {PLOTS_FOLDER})")
+    compare = sub.add_parser("compare", help="what differs between two finished runs; exit 0 "
+                                             "if their histories are equal to the tolerance, "
+                                             "1 if not")
+    compare.add_argument("run_a", metavar="RUN_A")
+    compare.add_argument("run_b", metavar="RUN_B")
+    compare.add_argument("--rtol", type=float, default=None,
+                         help="relative tolerance, of each column's largest |value| "
+                              "(default 1e-10)")
+    compare.add_argument("--atol", type=float, default=None,
+                         help="absolute tolerance (default 0)")
     sub.add_parser("doctor", help="check the PETSc / MPI / HDF5 stack")
     return p
 
@@ -125,9 +148,6 @@ def command_run(args):
     scene = load_scene(scene_name(args), overrides)
     simulation = build(scene, comm)
     outdir = args.output or os.path.join("pdflow-out", scene["name"])
-    if comm.rank == 0 and not args.restart:
-        os.makedirs(outdir, exist_ok=True)
-    comm.Barrier()
     simulation.run(outdir, restart=args.restart)
     return EXIT_OK
 
@@ -146,13 +166,42 @@ def command_show(args):
     return EXIT_OK
 
 
+def command_plot(args):
+    from pdflow import parallel
+    from pdflow.io import read_run
+    from pdflow.run_figures import overlay, redraw
+    runs = [read_run(path) for path in args.runs]
+    if not parallel.on_root(parallel.world()):
+        return EXIT_OK
+    if len(runs) == 1:
+        outdir = args.output or str(runs[0].path)
+        drawn = redraw(runs[0], outdir)
+    else:
+        outdir = args.output or PLOTS_FOLDER
+        drawn = overlay(runs, outdir)
+    print(f"{outdir}: {', '.join(drawn)}" if drawn else f"{outdir}: no figures to draw")
+    return EXIT_OK
+
+
+def command_compare(args):
+    from pdflow import parallel
+    from pdflow.compare import DEFAULT_ATOL, DEFAULT_RTOL, compare_runs
+    from pdflow.io import read_run
+    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
+    atol = DEFAULT_ATOL if args.atol is None else args.atol
+    lines, equal = compare_runs(read_run(args.run_a), read_run(args.run_b), rtol, atol)
+    if parallel.on_root(parallel.world()):
+        print("\n".join(lines))
+    return EXIT_OK if equal else EXIT_DIFFERENT
+
+
 def command_doctor(args):
     from pdflow.doctor import doctor
     return doctor()
 
 
 COMMANDS = {"run": command_run, "scenes": command_scenes, "show": command_show,
-            "doctor": command_doctor}
+            "plot": command_plot, "compare": command_compare, "doctor": command_doctor}
 
 
 def guarded_main():

@@ -58,3 +58,28 @@ def plot_against_exact(path, times, numerical, exact_times, exact, title):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_histories(path, runs, columns, units, title):
+    """One panel per history column, a line per run, against time: ``runs`` is [(label,
+    {column: array, "time": array})]; a run without a column has no line in its panel.
+    Lines carry gids '<label>:<column>'. Returns the (closed) figure."""
+    fig, axes = plt.subplots(len(columns), 1, figsize=(7, 2.4 * len(columns) + 0.6),
+                             squeeze=False, sharex=True)
+    for ax, column in zip(axes[:, 0], columns):
+        for k, (label, history) in enumerate(runs):
+            if column in history:
+                ax.plot(history["time"], history[column], color=f"C{k}", label=label,
+                        gid=f"{label}:{column}")
+        unit = units.get(column)
+        ax.set_ylabel(f"{column} [{unit}]" if unit else column, fontsize="small")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 0].ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+    if title:
+        axes[0, 0].set_title(title, fontsize="medium")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return fig

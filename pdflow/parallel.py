@@ -68,6 +68,11 @@ def from_rank(comm, value, root):
     return comm.bcast(value, root=root)
 
 
+def world():
+    """All ranks of the job (MPI_COMM_WORLD)."""
+    return MPI.COMM_WORLD
+
+
 def on_root(comm):
     """True on the rank that writes files and prints (rank 0)."""
     return comm.rank == 0

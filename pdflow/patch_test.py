@@ -11,7 +11,7 @@ from pdflow import parallel
 from pdflow.errors import SceneError
 from pdflow.io.history import write_summary
 from pdflow.peridynamics import osb
-from pdflow.simulation import base_summary, write_scene_copy
+from pdflow.simulation import base_summary, make_outdir, write_scene_copy
 
 
 class PatchTest:
@@ -54,6 +54,7 @@ class PatchTest:
         if restart:
             raise SceneError("--restart: a patch test has no steps to continue; run it again")
         wall = time.perf_counter()
+        make_outdir(self.comm, outdir)
         write_scene_copy(self.comm, outdir, self.scene)
         results = {name: self.evaluate(strain)
                    for name, strain in self.scene["patch_test"]["strains"].items()}

@@ -45,6 +45,8 @@ class Simulation:
             self.say(f"{outdir}: this run has finished (summary.json, status done): nothing "
                      f"to continue")
             return read_summary(outdir)
+        if not restart:
+            make_outdir(self.comm, outdir)
         resumed = self.restore(outdir) if restart else None
         for observer in self.observers:
             observer.start(self.say)
@@ -188,6 +190,13 @@ def base_summary(scene, comm, grid, family):
                       if kernels.available() else "numpy reference"),
         "parameters": scene,
     }
+
+
+def make_outdir(comm, outdir):
+    """The output folder, made by rank 0 before any rank writes into it."""
+    if parallel.on_root(comm):
+        os.makedirs(outdir, exist_ok=True)
+    comm.Barrier()
 
 
 def write_scene_copy(comm, outdir, scene):

@@ -144,10 +144,7 @@ def overlay_crack(runs, labels, title, outdir):
     cases = [crack.crack_case(label, run.history["time"], run.history["crack_length"],
                               run.history["damage_front"], events_of(run), None)
              for run, label in zip(runs, labels) if "crack_length" in run.history]
-    if not cases:
-        return []
-    crack.draw(outdir, cases, title)
-    return [crack.FIGURE]
+    return {crack.FIGURE: crack.draw(outdir, cases, title)} if cases else {}
 
 
 def probe_units(runs):
@@ -161,18 +158,19 @@ def overlay_histories(runs, labels, title, outdir):
     probe_names = [p["name"] for run in runs for p in run.scene["probes"]]
     groups = {probes.FIGURE: list(dict.fromkeys(probe_names)), **HISTORY_FIGURES}
     units = {**UNITS, **probe_units(runs)}
-    drawn = []
+    drawn = {}
     for name, candidates in groups.items():
         columns = [c for c in candidates if any(c in run.history for run in runs)]
         if columns:
-            plots.plot_histories(os.path.join(outdir, name), histories, columns, units, title)
-            drawn.append(name)
+            drawn[name] = plots.plot_histories(os.path.join(outdir, name), histories,
+                                               columns, units, title)
     return drawn
 
 
 def overlay(runs, outdir):
-    """Several runs' histories on shared axes in ``outdir``; the files written."""
+    """Several runs' histories on shared axes in ``outdir``: {file name: the (closed)
+    figure}."""
     os.makedirs(outdir, exist_ok=True)
     labels, title = labels_of(runs)
-    return overlay_crack(runs, labels, title, outdir) + \
-        overlay_histories(runs, labels, title, outdir)
+    return {**overlay_crack(runs, labels, title, outdir),
+            **overlay_histories(runs, labels, title, outdir)}

@@ -74,21 +74,14 @@ def run_point(scene_key, ranks, outdir, oversubscribe):
                   os.path.join(outdir, f"{scene_key}-n{ranks}.csv"), scene_key), case
 
 
-def probe_history(case):
-    """The probe columns of a run's history (the correctness check compares them)."""
-    with open(os.path.join(case, "history.csv")) as f:
-        rows = list(csv.DictReader(f))
-    # not the KSP iteration counts, which depend on the blocks of block Jacobi (one a rank)
-    return {key: [float(r[key]) for r in rows] for key in rows[0]
-            if key not in ("time", "flow_iterations")}
-
-
-def largest_difference(a, b):
-    """The largest difference of any probe, relative to that probe's largest value."""
-    def relative(key):
-        scale = max(abs(v) for v in a[key]) or 1.0
-        return max(abs(x - y) for x, y in zip(a[key], b[key])) / scale
-    return max(relative(key) for key in a)
+def largest_difference(case_a, case_b):
+    """The largest difference of any history column, relative to that column's largest
+    value (pdflow.analysis.histories), leaving out the KSP iteration counts, which depend
+    on the blocks of block Jacobi (one a rank)."""
+    from pdflow.analysis.histories import compare_histories
+    from pdflow.io import read_history
+    found = compare_histories(read_history(case_a), read_history(case_b), rtol=0.0)
+    return max(c.relative for c in found.columns if c.name not in ("time", "flow_iterations"))
 
 
 def main():
@@ -111,8 +104,7 @@ def main():
             rows[key, ranks], cases[key, ranks] = run_point(key, ranks, args.output, False)
         for ranks in args.check:
             _, case = run_point(key, ranks, args.output, oversubscribe=True)
-            difference = largest_difference(probe_history(cases[key, args.ranks[0]]),
-                                            probe_history(case))
+            difference = largest_difference(cases[key, args.ranks[0]], case)
             print(f"{key}: oversubscribed -n {ranks} (correctness only): probes differ from "
                   f"-n {args.ranks[0]} by {difference:.2e} relative")
     print_table(rows, args.ranks)

@@ -16,12 +16,8 @@ crack line against the P wave, a tip at the Rayleigh speed and pore-pressure dif
 """
 
 import argparse
-import csv
 import json
 import os
-import sys
-
-import numpy as np
 
 CASES = [("forerunning-dry", "case 1: dry, crack-face pressure"),
          ("forerunning-saturated", "case 2: saturated, crack-face pressure"),
@@ -32,20 +28,16 @@ CASES = [("forerunning-dry", "case 1: dry, crack-face pressure"),
 def run_case(scene, outdir, ranks, overrides):
     """(summary, times, crack lengths, damage fronts) of one case; a finished run of the same
     scene in ``outdir`` is read again, not repeated."""
+    from pdflow.io import read_run
     from pdflow.scene import load_scene
     from pdflow.verification.runs import finished_run, run_pdflow
     if finished_run(outdir, load_scene(scene, overrides)) is None:
         run = run_pdflow(outdir, scene, overrides, timeout=24 * 3600, ranks=ranks)
         if run.returncode != 0:
             raise RuntimeError(f"{run.command}: {run.exit_text()}")
-    with open(os.path.join(outdir, "summary.json")) as f:
-        summary = json.load(f)
-    with open(os.path.join(outdir, "history.csv")) as f:
-        rows = list(csv.DictReader(f))
-    times = np.array([float(r["time"]) for r in rows])
-    lengths = np.array([float(r["crack_length"]) for r in rows])
-    fronts = np.array([float(r["damage_front"]) for r in rows])
-    return summary, times, lengths, fronts
+    done = read_run(outdir)
+    h = done.history
+    return done.summary, h["time"], h["crack_length"], h["damage_front"]
 
 
 def fronts_of(summary, times, fronts):

@@ -57,8 +57,11 @@ def read_history(outdir):
     """history.csv as {column: float array} (a ``HistoryTable``), in the file's order;
     empty for a run without one (the patch test)."""
     path = run_folder(outdir) / HISTORY
-    if not path.is_file():
-        return HistoryTable()
+    return history_table(path) if path.is_file() else HistoryTable()
+
+
+def history_table(path):
+    """The HistoryTable of a history.csv file (of a run that may have written no summary)."""
     with open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     if not rows:
@@ -68,6 +71,19 @@ def read_history(outdir):
     except ValueError as err:
         raise RunOutputError(f"{path}: not a table of numbers ({err})") from None
     return HistoryTable((name, values[:, k]) for k, name in enumerate(rows[0]))
+
+
+def read_fields(path_h5):
+    """{name: [array per output]} of every field of a fields.h5 ({} without one)."""
+    from pdflow.io.fields import read_field
+    if not Path(path_h5).is_file():
+        return {}
+    import h5py
+    with h5py.File(path_h5, "r") as f:
+        if "fields" not in f or "times" not in f:
+            return {}
+        names, count = list(f["fields"].keys()), len(f["times"][()])
+    return {name: [read_field(path_h5, name, k) for k in range(count)] for name in names}
 
 
 def read_scene(outdir):
@@ -118,9 +134,7 @@ class RunOutput:
 
     def fields(self):
         """{name: [array per output]} of every written field."""
-        count = len(self.output_times())
-        return {name: [self.field(name, k) for k in range(count)]
-                for name in self.field_names()}
+        return read_fields(self.fields_path)
 
 
 def read_run(outdir):

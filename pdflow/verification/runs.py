@@ -6,7 +6,6 @@ unstable (exit 3) states its diagnosis in summary.json's ``failure``, so nothing
 the wording of a message.
 """
 
-import csv
 import json
 import os
 import subprocess
@@ -15,7 +14,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from pdflow.io.run_output import history_table, read_fields, read_summary
 
 ROOT = Path(__file__).resolve().parents[2]
 ERROR_PREFIX = "pdflow: error: "
@@ -46,8 +45,7 @@ class Run:
 
     def summary(self):
         """summary.json, or None if the run wrote none (a refused input writes nothing)."""
-        path = self.out / "summary.json"
-        return json.loads(path.read_text()) if path.exists() else None
+        return read_summary(self.out) if (self.out / "summary.json").exists() else None
 
     def failure(self):
         """summary.json's ``failure`` (kind, exit code, message, step, time, field, node...)
@@ -58,27 +56,12 @@ class Run:
     def history(self):
         """history.csv as {column: array}, or {} if none was written."""
         path = self.out / "history.csv"
-        if not path.exists():
-            return {}
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-        if not rows:
-            return {}
-        return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
+        history = history_table(path) if path.exists() else {}
+        return history if history and len(history["time"]) else {}
 
     def fields(self):
         """{name: [array per output]} from fields.h5, or {} if none was written."""
-        path = self.out / "fields.h5"
-        if not path.exists():
-            return {}
-        import h5py
-        from pdflow.io.fields import read_field
-        with h5py.File(path, "r") as f:
-            if "fields" not in f or "times" not in f:
-                return {}
-            names = list(f["fields"].keys())
-            count = len(f["times"][()])
-        return {name: [read_field(path, name, k) for k in range(count)] for name in names}
+        return read_fields(self.out / "fields.h5")
 
     def stderr_lines(self):
         return [line for line in self.stderr.strip().splitlines() if line.strip()]

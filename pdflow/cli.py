@@ -93,8 +93,8 @@ def parser():
     compare = sub.add_parser("compare", help="what differs between two finished runs; exit 0 "
                                              "if their histories are equal to the tolerance, "
                                              "1 if not")
-    compare.add_argument("run_a", metavar="RUN_A")
-    compare.add_argument("run_b", metavar="RUN_B")
+    compare.add_argument("run_a", metavar="RUN_A", help="a run's output folder")
+    compare.add_argument("run_b", metavar="RUN_B", help="another run's output folder")
     compare.add_argument("--rtol", type=float, default=None,
                          help="relative tolerance, of each column's largest |value| "
                               "(default 1e-10)")

@@ -173,3 +173,5 @@ def test_scene_differences_are_the_dotted_paths_of_set():
     assert labels == ["grid.dx = 0.0025, loads.0.value = 1.5e+07",
                       "grid.dx = 0.005, loads.0.value = 2e+07"]
     assert title == "grid.dx = 0.0025 / 0.005, loads.0.value = 1.5e+07 / 2e+07"
+    energy = load_scene("forerunning-dry", ["output.energy=true"])
+    assert run_labels([a, energy])[1] == "output.energy = false / true"

@@ -41,9 +41,11 @@ def scene_differences(a, b, path=""):
 
 
 def value_text(value):
-    """A scene value as a user writes it: 0.005, [0.0, 1.0], none."""
+    """A scene value as a user writes it in YAML: 0.005, [0.0, 1.0], true, null."""
     if value is None:
-        return "none"
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, float):
         return f"{value:g}"
     return shown(value)

@@ -5,6 +5,7 @@ the complete form of earlier runs (unset fields as .nan, -.inf, null) loads too.
 import pytest
 
 from conftest import read_history, read_summary
+from pdflow import cli
 from pdflow.errors import SceneError
 from pdflow.io.checkpoint import scene_hash
 from pdflow.scene import builtin_names, dump_scene, load_scene
@@ -17,13 +18,20 @@ def shown_and_loaded(text, tmp_path):
     return load_scene(str(path))
 
 
+def shown(capsys, scene):
+    """What ``python -m pdflow show SCENE`` prints (run in this process)."""
+    assert cli.main(["show", str(scene)]) == 0
+    return capsys.readouterr().out
+
+
 @pytest.mark.parametrize("name", builtin_names())
-def test_show_load_show_gives_the_same_text_and_hash(name, tmp_path):
+def test_show_load_show_gives_the_same_text_and_hash(name, tmp_path, capsys):
     scene = load_scene(name)
-    text = dump_scene(scene)
-    again = shown_and_loaded(text, tmp_path)
-    assert dump_scene(again) == text
-    assert scene_hash(again) == scene_hash(scene)
+    text = shown(capsys, name)
+    assert text == dump_scene(scene)
+    (tmp_path / "my.yaml").write_text(text)
+    assert shown(capsys, tmp_path / "my.yaml") == text
+    assert scene_hash(load_scene(str(tmp_path / "my.yaml"))) == scene_hash(scene)
 
 
 @pytest.mark.parametrize("name", builtin_names())

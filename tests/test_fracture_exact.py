@@ -167,8 +167,17 @@ def series():
 
 
 def test_kgd_tabulated_solution_is_rederived(series):
+    """The fit again gives the tabulated solution: its opening and pressure profiles and its
+    constants. Not its 25 coefficients one by one: the least-squares problem is ill-conditioned
+    along directions that barely change W, so their last digits follow the machine's LAPACK
+    (an AVX-512 CPU moves some by 8e-7 while W moves by 2e-9)."""
     again = series[fe.KGD_TERMS]
-    assert np.allclose(again["coefficients"], fe.KGD_COEFFICIENTS, rtol=1e-7, atol=1e-12)
+    xi = np.linspace(0.0, 0.999, 2000)
+    W, _, P, _ = fe._basis(fe.KGD_TERMS, xi)
+    fitted, tabulated = (np.concatenate([[fe.TIP_COEFFICIENT], c])
+                         for c in (again["coefficients"], fe.KGD_COEFFICIENTS))
+    assert np.abs((fitted - tabulated) @ W).max() < 1e-8 * np.abs(tabulated @ W).max()
+    assert np.abs((fitted - tabulated) @ P).max() < 1e-7 * np.abs(tabulated @ P).max()
     assert again["gamma"] == pytest.approx(fe.GAMMA_M0, rel=1e-9)
     assert again["omega_inlet"] == pytest.approx(fe.OMEGA_M0_INLET, rel=1e-9)
     assert again["pi_inlet"] == pytest.approx(fe.PI_M0_INLET, rel=1e-9)

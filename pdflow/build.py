@@ -118,7 +118,8 @@ def build_dynamic(scene, comm):
     return Simulation(scene, comm, grid, family, model, dt, bound,
                       health.HealthCheck(comm, grid, health_limits(scene, solid.material),
                                          health.GrowthDetector(onsets=onset_steps(scene, dt))),
-                      build_observers(scene, comm, grid, solid, loads, flow_problem, poro),
+                      build_observers(scene, comm, grid, solid, loads, flow_problem, poro,
+                                      model),
                       fields_written(scene), stages, initial_velocity(scene, grid))
 
 
@@ -243,14 +244,14 @@ def fields_written(scene):
 
 # -- observers -----------------------------------------------------------------------------
 
-def build_observers(scene, comm, grid, solid, loads, flow_problem, poro):
+def build_observers(scene, comm, grid, solid, loads, flow_problem, poro, model=None):
     """The scene's observers, in the order of their history columns."""
     out, flow, frac = scene["output"], scene["flow"], scene["fracture"]
     found = [FamilyCoverage(comm, grid, solid),
              Probes(comm, grid, scene["probes"], probes_title(scene["name"]),
                     observers.reserved_columns(OBSERVER_KINDS))]
     if out["energy"]:
-        found.append(energy_observer(scene, comm, grid, loads))
+        found.append(energy_observer(scene, comm, grid, loads, model, flow_problem))
     if frac is not None:
         found.append(CrackOpening(comm, grid, crack_rows(crack_line(frac), grid)))
         crack = Crack(comm, grid, solid, crack_line(frac), frac["crack_threshold"],
@@ -283,7 +284,9 @@ def tip_bonds_observer(frac, comm, grid, solid, columns):
     return TipBonds(comm, grid, solid, crack_line(frac), frac["initial_crack"]["to"], columns)
 
 
-def energy_observer(scene, comm, grid, loads):
+def energy_observer(scene, comm, grid, loads, model=None, flow_problem=None):
+    """The energy observer; a coupled run (fe coupling) has its model and flow solver
+    account their power terms from the first step."""
     flow = scene["flow"]
     loaded = bool(scene["loads"])
     # the loads' work is sum V b . u only for constant loads acting from t = 0
@@ -294,8 +297,16 @@ def energy_observer(scene, comm, grid, loads):
     kind, note = energy.measure(loaded=loaded, saturated=flow is not None,
                                 fluid_driven=fluid_driven, loads_from_start=from_start,
                                 fractured=scene["fracture"] is not None,
-                                damped=scene["material"]["damping"] > 0.0)
-    return energy.Energy(comm, grid, kind, note, loads if from_start else None)
+                                damped=scene["material"]["damping"] > 0.0,
+                                coupling=None if flow is None else flow["coupling"])
+    powers = None
+    if kind == "coupled" and model is not None:
+        model.track_power()
+        flow_problem.solver.track_power()
+        powers = (model.power, flow_problem.solver.power)
+    frac = scene["fracture"]
+    return energy.Energy(comm, grid, kind, note, loads if from_start else None, powers,
+                         None if frac is None else frac["G_c"])
 
 
 def critical_stretch_record(scene, solid):

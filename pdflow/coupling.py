@@ -42,8 +42,14 @@ class StaggeredPoroelastic(CentralDifference):
             pressure = self.solid.ghosted_scalar(p * self.area_share if self.symmetric else p)
             return self.solid.force(self.u, pressure, self.alpha)
         f = self.solid.force(self.u)
-        f += self.flow.fe_force_density()
+        pressure = self.flow.fe_force_density()
+        if self.power is not None:
+            self._pressure_force = np.array(pressure, copy=True)
+        f += pressure
         return f
+
+    def pressure_force_density(self):
+        return self._pressure_force if self.power is not None else None
 
     def advance(self, observe=None):
         with self.stages("Flow solve"):

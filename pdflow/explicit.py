@@ -15,6 +15,33 @@ time-centred kinetic energy is what ``energies`` reports.
 
 import numpy as np
 
+#: the solid's power terms, summed over the steps (``SolidPower``)
+SOLID_POWER_TERMS = ("load_work", "pressure_work", "damping_dissipation")
+
+
+class SolidPower:
+    """The work done on the solid and what damping takes, step by step, on this rank
+    [J per unit thickness]. Multiplying the momentum row by v^n = (v^{n-1/2} + v^{n+1/2}) / 2
+    = (u^{n+1} - u^{n-1}) / (2 dt) gives, for the energy the scheme conserves,
+
+        E^{n+1} - E^n = dt V v^n . (b^n + f_p^n) - dt V rho c |v^n|^2  (+ what breaking takes),
+
+    f_p^n the pressure's force density of the step (the coupling's, with p^{n+1}): so the
+    loads' work, the pressure's work and the damping's dissipation are these sums, and
+    E - E(0) - their balance is what bonds took as they broke."""
+
+    def __init__(self, rho, damping, point_volume):
+        self.rho, self.damping, self.V = rho, damping, point_volume
+        self.local = np.zeros(len(SOLID_POWER_TERMS))
+
+    def record(self, dt, v_minus, v_plus, body_force, pressure_force):
+        v = 0.5 * (v_minus + v_plus)
+        self.local[0] += dt * self.V * float(np.vdot(v, body_force))
+        if pressure_force is not None:
+            self.local[1] += dt * self.V * float(np.vdot(v, pressure_force))
+        if self.damping:
+            self.local[2] += dt * self.V * self.rho * self.damping * float(np.vdot(v, v))
+
 
 class CentralDifference:
     """State (u as a global Vec, v at the half step) and one explicit step of the solid."""
@@ -29,6 +56,7 @@ class CentralDifference:
         self.t = 0.0
         self.step_index = 0
         self.rho = solid.material.rho
+        self.power = None            # SolidPower, once ``track_power`` is called
 
     def displacement(self):
         """Owned displacement as a [j, i, c] view (writable: it is the Vec's array)."""
@@ -42,13 +70,25 @@ class CentralDifference:
         """Force density of the solid on itself at u^n (what a coupled model extends)."""
         return self.solid.force(self.u)
 
+    def track_power(self):
+        """Sum the loads' and the pressure's work and the damping's dissipation from now on
+        (output.energy): a copy of v and of the body force a step."""
+        self.power = SolidPower(self.rho, self.damping, self.grid.dx * self.grid.dx)
+
+    def pressure_force_density(self):
+        """The pore pressure's force density of the last force pass (None: a dry solid)."""
+        return None
+
     def acceleration(self):
         """a^n = (f + b) / rho, computed in the force's own array (the kernel's output
         buffer, which the next force call overwrites): a step allocates no field-sized
         temporary, each of which would be 16 bytes a point on the memory peak."""
         with self.stages("PD force"):
             f = self.internal_force()
-        np.add(f, self.loads.body_force(self.t), out=f)
+        b = self.loads.body_force(self.t)
+        if self.power is not None:
+            self._body_force = np.array(b, copy=True)
+        np.add(f, b, out=f)
         return np.divide(f, self.rho, out=f)
 
     def snapshot(self, v_minus, v_plus):
@@ -64,8 +104,11 @@ class CentralDifference:
         a = self.acceleration()
         dv = np.multiply(a, self.dt, out=a)
         # an observed step needs v^{n-1/2} beside v^{n+1/2}: the only copy, and not every step
-        v_minus = None if observe is None else self.v_half.copy()
+        v_minus = None if observe is None and self.power is None else self.v_half.copy()
         self.add_velocity_change(self.v_half, dv)
+        if self.power is not None:
+            self.power.record(self.dt, v_minus, self.v_half, self._body_force,
+                              self.pressure_force_density())
         if observe is not None:
             observe(self.snapshot(v_minus, self.v_half))
         with self.stages("Update"):

@@ -148,8 +148,8 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
     histories = {}
     for ranks in (1, 2, 3):
         out = tmp_path / f"n{ranks}"
-        result = pdflow(["run", *INJECTION, "--set", "time.t_end=5e-5", "-o", out],
-                        ranks=ranks)
+        result = pdflow(["run", *INJECTION, "--set", "time.t_end=5e-5", "--set",
+                         "output.energy=true", "-o", out], ranks=ranks)
         assert result.returncode == 0, result.stderr
         histories[ranks] = read_history(out)
     reference = histories[1]
@@ -210,26 +210,37 @@ def test_no_coupling_drops_the_crack_fluid_silently(kgd_coarse, coupling, volume
 
 #: kgd's crack held at 2 x 10 cm (no growth: no column-sized jumps to time differently)
 FIXED_CRACK = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]", "fracture.propagate=false",
-               "fracture.initial_crack.from=-0.1", "fracture.initial_crack.to=0.1"]
+               "fracture.initial_crack.from=-0.1", "fracture.initial_crack.to=0.1",
+               "output.energy=true"]
+
+
+@pytest.fixture(scope="module")
+def fixed_crack(tmp_path_factory):
+    """kgd's held crack at fluid stiffness K_w: (history at the end, summary), made once."""
+    made = {}
+
+    def run(K_w):
+        if K_w not in made:
+            out = tmp_path_factory.mktemp("fixed")
+            result = run_pdflow(["run", "kgd", "-o", out,
+                                 *sum((["--set", o] for o in FIXED_CRACK), []),
+                                 "--set", f"flow.fluid_bulk_modulus={K_w}"])
+            assert result.returncode == 0, result.stderr
+            made[K_w] = ({name: values[-1] for name, values in read_history(out).items()},
+                         read_summary(out))
+        return made[K_w]
+    return run
 
 
 @pytest.mark.slow
-def test_the_crack_volume_does_not_depend_on_the_fluid_stiffness(tmp_path):
+def test_the_crack_volume_does_not_depend_on_the_fluid_stiffness(fixed_crack):
     """Water injected into kgd's crack held at 2 x 10 cm, content form: with water ten times
     stiffer the crack holds the same share of what was injected to 0.1 % (1.0797 and 1.0799,
     measured; under the former reading the 1 cm kgd moved from 1.001 to 1.053: the balance was
     two errors cancelling, one of them the fluid's compression over the whole element), the
     fluid's compression, the rest of the ledger, falls tenfold with K_w (a film of aperture w
     stores w / K_w), and the ledger closes to round-off at either stiffness."""
-    found = {}
-    for K_w in (2.2e9, 2.2e10):
-        out = tmp_path / f"K_w{K_w:g}"
-        result = run_pdflow(["run", "kgd", "-o", out,
-                             *sum((["--set", o] for o in FIXED_CRACK), []),
-                             "--set", f"flow.fluid_bulk_modulus={K_w}"])
-        assert result.returncode == 0, result.stderr
-        found[K_w] = {name: values[-1] for name, values in read_history(out).items()}
-    soft, stiff = found[2.2e9], found[2.2e10]
+    soft, stiff = fixed_crack(2.2e9)[0], fixed_crack(2.2e10)[0]
     ratios = [h["volume_crack"] / h["volume_injected"] for h in (soft, stiff)]
     assert ratios[0] == pytest.approx(1.0797, abs=0.0005)
     assert abs(ratios[1] / ratios[0] - 1.0) < 0.001, ratios
@@ -238,6 +249,28 @@ def test_the_crack_volume_does_not_depend_on_the_fluid_stiffness(tmp_path):
     assert stored[1] == pytest.approx(0.1 * stored[0], rel=0.25)
     for h in (soft, stiff):
         assert abs(h["volume_residual"]) < 1e-9 * h["volume_injected"]
+
+
+@pytest.mark.slow
+def test_the_energy_of_injection_into_a_held_crack_balances(fixed_crack):
+    """The same held crack: the sources' work (5.18 J/m) goes into the solid (2.17 J/m:
+    strain and kinetic energy, a little damping), Darcy flow's dissipation (2.99 J/m) and the
+    fluid's compression; the fluid's own balance closes to the solver's tolerance, the work
+    the fluid does on the faces is the work the pressure does on the solid to 1e-4 (the
+    staggering), and the whole run's to 0.6 % (measured 0.55 %: the solid's balance, which
+    is exact for the unbroken column, is not here by 1.3 % of the pressure's work; nothing
+    breaks, and only the film's storage changes, with the aperture)."""
+    c = fixed_crack(2.2e9)[1]["results"]["energy"]["coupled"]
+    final = c["final"]
+    assert final["injection_work"] == pytest.approx(5.180, rel=1e-3)
+    assert final["viscous_dissipation"] == pytest.approx(2.994, rel=1e-3)
+    assert final["mechanical_energy_change"] == pytest.approx(2.142, rel=1e-3)
+    assert c["crack_advance"] == 0.0
+    # no element changes domain, but the film's storage follows the aperture: small jumps
+    assert 0.0 < abs(c["domain_change_over_work"]) < 2e-3
+    assert abs(c["fluid_residual_over_work"]) < 1e-9
+    assert abs(c["coupling_mismatch_over_work"]) < 1e-4
+    assert 0.0 < c["residual_over_work"] < 0.006
 
 
 # -- the stable step of fractured flow -------------------------------------------------------

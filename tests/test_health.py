@@ -295,12 +295,25 @@ def test_energy_of_a_free_run_is_its_drift(pdflow, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("stable_run", ["column-0.99"], indirect=True)
-def test_energy_of_a_coupled_loaded_run_is_not_a_drift(stable_run):
+def test_energy_of_a_coupled_loaded_run_balances(stable_run):
+    """The consolidation column under its load: the solid's balance (loads' and pressure's
+    work = mechanical energy, no damping, no breaking) holds to 1e-4 of the work (measured
+    5e-6 here, 7e-5 at 0.9 of the bound: the half step at the ends), the fluid's
+    (stored + coupling + viscous = 0 sources) to the solver's tolerance, and the two meet up
+    to the staggering's mismatch (about 0.1 %); the loads' work summed step by step is the
+    closed form sum V b . u to the half step at the ends."""
     result, summary = stable_run
     energy = summary["results"]["energy"]
-    assert energy["measure"] is None and energy["max_relative_drift"] is None
-    assert "pore pressure" in energy["reason"]
-    assert energy["external_work_final"] > 0.0
+    assert energy["measure"] == "coupled" and energy["max_relative_drift"] is None
+    c = energy["coupled"]
+    work = c["final"]["load_work"]
+    assert work == pytest.approx(energy["external_work_final"], rel=2e-3)
+    assert abs(c["breaking_energy"]) < 1e-4 * work
+    assert abs(c["fluid_residual_over_work"]) < 1e-9
+    assert 0.0 < c["final"]["viscous_dissipation"] < work
+    assert abs(c["coupling_mismatch_over_work"]) < 2e-3
+    assert abs(c["residual_over_work"]) < 2e-3
+    assert "energy: residual / work" in result.stdout
 
 
 SLIVER = """name: sliver

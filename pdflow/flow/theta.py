@@ -47,6 +47,7 @@ from pdflow import parallel
 from pdflow.errors import InstabilityError
 from pdflow.flow.multigrid import FlowMultigrid
 from pdflow.flow.operator import ElementBlocks, StencilOperator
+from pdflow.flow.power import FlowPower
 from pdflow.flow.solver_options import DEFAULTS, PREFIX, option
 from pdflow.flow.stencil import LIBRARY
 from pdflow.flow.volume import VolumeLedger
@@ -132,6 +133,7 @@ class ThetaStep:
         self._jump_pending = False
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
+        self.power = self._divergence = None
 
     def _create_ksp(self):
         ksp = PETSc.KSP().create(comm=self.A.getComm())
@@ -146,6 +148,15 @@ class ThetaStep:
             self.multigrid.update(self.A)
         ksp.setFromOptions()
         return ksp
+
+    def track_power(self):
+        """Account the step's energies from now on (``FlowPower``, output.energy)."""
+        self.power = FlowPower(self._rhs)
+        self._divergence = self._rhs.duplicate()
+
+    def system_scale(self):
+        """The factor the system matrix A = S + theta dt H is held multiplied by."""
+        return self._scale
 
     def content_changed(self):
         """``content_stored`` and ``content_skeleton`` hold the jump of a coefficient change
@@ -285,17 +296,24 @@ class ThetaStep:
         coupled = skeleton is not None or u_now is not None
         if coupled:
             rhs.axpy(-self._scale, work)
+        jumps = None
         if self._jump_pending:
             rhs.axpy(-self._scale, self.content_stored)
             rhs.axpy(-self._scale, self.content_skeleton)
             self._jump_pending = False
+            jumps = (self.content_stored, self.content_skeleton)
         self.ledger.record_rhs(dt, work if coupled else None, q)
+        if self.power is not None and coupled:
+            work.copy(self._divergence)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
         self.ksp.solve(rhs, p)
         self._check_convergence()
         if self.floor is not None:
             self._cavitate(p)
+        if self.power is not None:
+            self.power.record(self, p, self.p_previous, q,
+                              self._divergence if coupled else None, jumps)
         self.ledger.record_pressure(dt, p, self.p_previous, self._work)
         return self.iterations
 
@@ -365,9 +383,11 @@ class ThetaStep:
         if self.multigrid is not None:
             self.multigrid.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous, self.content_stored,
-                  self.content_skeleton):
+                  self.content_skeleton, self._divergence):
             if v is not None:
                 v.destroy()
+        if self.power is not None:
+            self.power.destroy()
         self.ledger.destroy()
 
 

@@ -13,15 +13,27 @@ import numpy as np
 
 from pdflow import parallel
 from pdflow.analysis import plots
+from pdflow.explicit import SOLID_POWER_TERMS
+from pdflow.flow.power import TERMS as FLOW_POWER_TERMS
 from pdflow.observers.base import Observer
 
 
 FIGURE = "energy.png"
 
 
-def measure(loaded, saturated, fluid_driven, loads_from_start, fractured, damped=False):
-    """(what the energy result measures: "drift", "balance" or None, the note saying how or
-    why not)."""
+def measure(loaded, saturated, fluid_driven, loads_from_start, fractured, damped=False,
+            coupling="fe"):
+    """(what the energy result measures: "drift", "balance", "coupled" or None, the note
+    saying how or why not)."""
+    if saturated and coupling == "fe":
+        note = ("coupled: the loads' and the sources' work against the solid's kinetic and "
+                "strain energy, damping, Darcy flow's dissipation, the fluid's stored energy "
+                "and, with fracture, G_c per unit of new crack; residual_over_work = "
+                "residual / (injection_work + load_work) at the end")
+        return "coupled", note
+    if saturated:
+        return None, (f"flow.coupling = {coupling}: the pressure's force is inside the PD "
+                      "force (Eq. 2.14), so its work on the solid is not separated")
     if damped:
         return None, ("damped (material.damping): the damping dissipates energy, which is not "
                       "tracked")
@@ -51,20 +63,28 @@ def measure(loaded, saturated, fluid_driven, loads_from_start, fractured, damped
 
 class Energy(Observer):
     """``loads``: the model's loads when their work is tracked (every load acts from t = 0),
-    else None; ``kind`` and ``note``: of ``measure``."""
+    else None; ``kind`` and ``note``: of ``measure``; ``powers``: the solid's and the flow's
+    power accounts of a coupled run (``SolidPower``, ``FlowPower``), with ``G_c`` for the
+    fracture energy of its new crack (None: no fracture)."""
 
     name = "energy"
-    reserved = ("kinetic_energy", "strain_energy", "external_work")
+    reserved = ("kinetic_energy", "strain_energy", "external_work") + SOLID_POWER_TERMS + \
+        FLOW_POWER_TERMS
 
-    def __init__(self, comm, grid, kind, note, loads=None):
+    def __init__(self, comm, grid, kind, note, loads=None, powers=None, G_c=None):
         self.comm, self.kind, self.note = comm, kind, note
         self.loads = loads
         self.point_volume = grid.dx * grid.dx
+        self.powers, self.G_c = powers, G_c
 
     @property
     def columns(self):
         names = ["kinetic_energy", "strain_energy"]
-        return names + ["external_work"] if self.loads is not None else names
+        if self.loads is not None:
+            names.append("external_work")
+        if self.powers is not None:
+            names += list(SOLID_POWER_TERMS) + list(FLOW_POWER_TERMS)
+        return names
 
     def local_external_work(self, snapshot):
         """This rank's work of the loads up to t_n, J/m: sum V b . u^n."""
@@ -76,7 +96,19 @@ class Energy(Observer):
         local = list(snapshot.local_energies())
         if self.loads is not None:
             local.append(self.local_external_work(snapshot))
+        if self.powers is not None:
+            local += [*self.powers[0].local, *self.powers[1].local]
         return list(parallel.total(self.comm, np.array(local)))
+
+    def state(self):
+        if self.powers is None:
+            return None
+        return {"solid": self.powers[0].local.tolist(), "flow": self.powers[1].local.tolist()}
+
+    def restore(self, state):
+        if self.powers is not None and state is not None:
+            self.powers[0].local[:] = state["solid"]
+            self.powers[1].local[:] = state["flow"]
 
     def results(self, history):
         total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))
@@ -92,7 +124,46 @@ class Energy(Observer):
             if self.kind == "balance":
                 imbalance = np.abs(total - total[0] - work).max()
                 result["max_relative_imbalance"] = float(imbalance / scale) if scale else 0.0
+        if self.kind == "coupled":
+            result["coupled"] = self.coupled_balance(history, total)
         return {"energy": result}
+
+    def coupled_balance(self, history, total):
+        """The terms at the end [J/m] and the three balances: the fluid's (sources' work =
+        stored + coupling + viscous), the coupling's (the fluid's work on the skeleton
+        against the pressure's work on the solid: the staggering's), and the whole run's
+        (sources' and loads' work = mechanical energy + damping + viscous + stored +
+        G_c x new crack + the domain changes' filling); the solid's own residual is what
+        breaking bonds took."""
+        final = {name: float(history.column(name)[-1])
+                 for name in SOLID_POWER_TERMS + FLOW_POWER_TERMS}
+        final["mechanical_energy_change"] = float(total[-1] - total[0])
+        advance = None
+        if self.G_c is not None and "crack_length" in history.columns:
+            lengths = history.column("crack_length")
+            advance = float(lengths[-1] - lengths[0])
+        final["fracture_energy"] = 0.0 if advance is None else self.G_c * advance
+        work = final["injection_work"] + final["load_work"]
+        taken = final["mechanical_energy_change"] + final["damping_dissipation"] + \
+            final["viscous_dissipation"] + final["fluid_stored_energy"] + \
+            final["fracture_energy"] + final["domain_change_work"]
+        breaking = final["load_work"] + final["pressure_work"] - \
+            final["mechanical_energy_change"] - final["damping_dissipation"]
+
+        def share(value):
+            return value / work if work else None
+        return {"final": final, "residual": work - taken, "residual_over_work": share(work - taken),
+                "fluid_residual_over_work": share(final["injection_work"] -
+                                                  final["fluid_stored_energy"] -
+                                                  final["coupling_work"] -
+                                                  final["viscous_dissipation"] -
+                                                  final["domain_change_work"]),
+                "domain_change_over_work": share(final["domain_change_work"]),
+                "coupling_mismatch_over_work": share(final["coupling_work"] -
+                                                     final["pressure_work"]),
+                "breaking_energy": breaking, "crack_advance": advance,
+                "breaking_over_G_c_advance": breaking / final["fracture_energy"]
+                if final["fracture_energy"] else None}
 
     def describe(self, results):
         e = results["energy"]
@@ -102,6 +173,14 @@ class Energy(Observer):
             return [f"energy balance: max |E - E(0) - W_ext| / max |E| = "
                     f"{e['max_relative_imbalance']:.3e} (W_ext = "
                     f"{e['external_work_final']:.4g} J/m at the end)"]
+        if e["measure"] == "coupled":
+            c = e["coupled"]
+            text = "n/a" if c["residual_over_work"] is None else f"{c['residual_over_work']:.3e}"
+            return [f"energy: residual / work {text} (sources' work "
+                    f"{c['final']['injection_work']:.4g} J/m, loads' "
+                    f"{c['final']['load_work']:.4g} J/m, viscous "
+                    f"{c['final']['viscous_dissipation']:.4g}, fracture "
+                    f"{c['final']['fracture_energy']:.4g})"]
         return [f"energy: no drift or balance ({e['reason']})"]
 
     def plot(self, outdir, history):

@@ -334,6 +334,10 @@ def test_an_in_situ_pressure_alone_shifts_the_pore_pressure_and_changes_nothing_
 
 @pytest.mark.slow
 def test_a_cavitation_floor_holds_and_its_vapour_enters_the_balance(pdflow, tmp_path):
+    """Case 3 at 5 mm under a floor at -0.1 MPa: the first step's opening outruns the
+    injection and forms vapour (5e-4 of the volume injected by 0.1 ms), which the liquid
+    fills within 30 microseconds (to round-off, whose sign is the machine's); the pressure
+    never goes below the floor, and the balance counts the vapour at every step."""
     result = pdflow(["run", *INJECTION, "--set", "time.t_end=1e-4", "--set",
                      "flow.min_pressure=-1e5", "-o", tmp_path, "--set",
                      "output.times=[1e-4]", "--set", "output.fields=[pressure]"])
@@ -341,7 +345,9 @@ def test_a_cavitation_floor_holds_and_its_vapour_enters_the_balance(pdflow, tmp_
     from pdflow.io.fields import read_field
     assert read_field(tmp_path / "fields.h5", "pressure", 0).min() >= -1e5 * (1 + 1e-12)
     h = read_history(tmp_path)
-    assert h["volume_cavitated"][-1] > 0.0
+    injected = h["volume_injected"].max()
+    assert h["volume_cavitated"].max() > 1e-4 * injected
+    assert abs(h["volume_cavitated"][-1]) < 1e-12 * injected
     balance = h["volume_stored"] + h["volume_skeleton"] + h["volume_out"]
     assert np.abs(h["volume_injected"] + h["volume_cavitated"] - balance).max() < \
         1e-8 * h["volume_injected"].max()

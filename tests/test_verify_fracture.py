@@ -94,7 +94,9 @@ def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coar
     h = run.history()
     grown = np.flatnonzero(h["crack_length"] > h["crack_length"][0] + 1e-12)[0]
     p_c = fracture.griffith_exact(scene)
-    assert fracture.griffith_load(scene, h["time"][grown]) / p_c == following["cracked"]
+    # history.csv holds the time to 12 digits, the summary's log to 17
+    assert fracture.griffith_load(scene, h["time"][grown]) / p_c == \
+        pytest.approx(following["cracked"], rel=1e-9)
     three = run_pdflow(tmp_path / "three", "griffith-tension",
                        COARSE + EXTRA["griffith-tension"], timeout=1800, ranks=3)
     assert three.returncode == 0, three.stderr

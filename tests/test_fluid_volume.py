@@ -148,8 +148,8 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
     histories = {}
     for ranks in (1, 2, 3):
         out = tmp_path / f"n{ranks}"
-        result = pdflow(["run", *INJECTION, "--set", "time.t_end=5e-5", "--set",
-                         "output.energy=true", "-o", out], ranks=ranks)
+        result = pdflow(["run", *INJECTION, "--set", "grid.dx=0.01", "--set", "time.t_end=5e-5",
+                         "--set", "output.energy=true", "-o", out], ranks=ranks)
         assert result.returncode == 0, result.stderr
         histories[ranks] = read_history(out)
     reference = histories[1]

@@ -205,7 +205,7 @@ def test_consolidation_with_multigrid_on_1_2_and_3_ranks(pdflow, tmp_path):
     assert totals[1] == totals[2] == totals[3]
 
 
-FRACTURED = ["forerunning-saturated", "--set", "grid.dx=0.005", "--set", "time.dt=auto",
+FRACTURED = ["forerunning-saturated", "--set", "grid.dx=0.01", "--set", "time.dt=auto",
              "--set", "time.t_end=1e-4", "--set", "output.times=[1e-4]",
              "--set", "output.damage_map_times=[]", "--set", "output.pressure_map_times=[]",
              *TIGHT]

@@ -18,7 +18,7 @@ columns variant,case,dx,dt,m_r,crack_0.5ms,crack_1ms,front_0.5ms,front_1ms,event
 
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
-        [--cases dry saturated injection] [--set k=v ...] [--data PATH]
+        [--cases dry saturated injection] [--set k=v ...] [--data PATH] [--read-only]
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -111,8 +111,9 @@ def coarse(dx, case):
         ([] if case == "dry" else ["output.pressure_map_times=[]"])
 
 
-def run_one(out, scene_name, overrides, ranks):
-    """(run, summary) of one run, read again when it finished for the same scene."""
+def run_one(out, scene_name, overrides, ranks, read_only=False):
+    """(run, summary) of one run, read again when it finished for the same scene (with
+    ``read_only``, a run not found is reported as not run)."""
     try:
         scene = load_scene(scene_name, overrides)
     except Exception as err:          # a refused combination: reported, not run
@@ -120,6 +121,8 @@ def run_one(out, scene_name, overrides, ranks):
     found = finished_run(out, scene)
     if found is not None:
         return found, found.summary()
+    if read_only:
+        return None, {"status": "not run"}
     run = run_pdflow(out, scene_name, overrides, timeout=24 * 3600, ranks=ranks)
     summary = run.summary() or {"status": f"exit {run.returncode}: {run.error_line()[:200]}"}
     if run.returncode == 2:
@@ -241,6 +244,8 @@ def main():
     parser.add_argument("--cases", nargs="*", default=[case for case, _ in CASES],
                         help="the cases to run (the claim needs dry and saturated)")
     parser.add_argument("--data", help="also write the convergence table here")
+    parser.add_argument("--read-only", action="store_true",
+                        help="read the finished runs, run nothing (tables of what exists)")
     args = parser.parse_args()
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -255,9 +260,11 @@ def main():
                         continue
                     out = run_folder(outdir, variant, case, dx, factor)
                     overrides = coarse(dx, case) + args.set + extra
-                    overrides += time_step_overrides(out.with_name(out.name + "-probe"),
-                                                     scene_name, overrides, factor)
-                    run, summary = run_one(out, scene_name, overrides, args.ranks)
+                    if not args.read_only:
+                        overrides += time_step_overrides(out.with_name(out.name + "-probe"),
+                                                         scene_name, overrides, factor)
+                    run, summary = run_one(out, scene_name, overrides, args.ranks,
+                                           args.read_only)
                     found.append(measure(variant, case, run, summary, dx, factor))
                     print(json.dumps(found[-1]), flush=True)
                 # a variant that leaves the dry case alone compares with the default's dry run

@@ -146,11 +146,18 @@ def pressure_ahead(run, summary):
     return float(line[tip:].max()) if tip < line.size else float("nan")
 
 
-def time_step_overrides(out, scene_name, overrides, factor):
-    """time.dt for ``factor`` times the step time.dt = auto takes (none for 1)."""
+def time_step_overrides(out, scene_name, overrides, factor, read_only=False):
+    """time.dt for ``factor`` times the step time.dt = auto takes (none for 1), from the
+    probe run in ``out`` when it is there (a read-only study finds it so), else a new one."""
     if factor == 1.0:
         return []
-    summary = first_run(out, scene_name, overrides)
+    path = out / "summary.json"
+    if path.exists():
+        summary = json.loads(path.read_text())
+    elif read_only:
+        return []
+    else:
+        summary = first_run(out, scene_name, overrides)
     return [f"time.dt={factor * summary['dt']!r}"]
 
 
@@ -260,9 +267,9 @@ def main():
                         continue
                     out = run_folder(outdir, variant, case, dx, factor)
                     overrides = coarse(dx, case) + args.set + extra
-                    if not args.read_only:
-                        overrides += time_step_overrides(out.with_name(out.name + "-probe"),
-                                                         scene_name, overrides, factor)
+                    overrides += time_step_overrides(out.with_name(out.name + "-probe"),
+                                                     scene_name, overrides, factor,
+                                                     args.read_only)
                     run, summary = run_one(out, scene_name, overrides, args.ranks,
                                            args.read_only)
                     found.append(measure(variant, case, run, summary, dx, factor))

@@ -14,7 +14,8 @@ The study has a resolution axis and a time-step axis: ``--dx`` takes several gri
 ``--dt-factors`` several steps as fractions of time.dt = auto's (1: the stable bound's 0.9,
 0.5: half of it); each (variant, case, dx, dt) is one run. OUTDIR/convergence.csv holds the
 columns variant,case,dx,dt,m_r,crack_0.5ms,crack_1ms,front_0.5ms,front_1ms,events (SI), and
-``--data PATH`` writes the same table there too (docs/data/forerunning_convergence.csv).
+``--data PATH`` writes the same table there too (docs/data/forerunning_convergence.csv);
+with several grids OUTDIR/ratio_vs_dx.png plots the saturated / dry ratio against dx.
 
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
@@ -227,6 +228,36 @@ def markdown(rows, claims):
     return "\n".join(lines)
 
 
+def plot_ratios(path, ratios):
+    """The saturated / dry crack at 1 ms against dx, a line per variant (the first dt
+    factor's), the spread over the dt factors as a band."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for variant in dict.fromkeys(v for v, _, _ in ratios):
+        by_dx = {}
+        for (name, dx, _), c in ratios.items():
+            if name == variant and c is not None:
+                by_dx.setdefault(dx, []).append(c["length_ratio"])
+        if not by_dx:
+            continue
+        grids = sorted(by_dx)
+        line, = ax.plot(grids, [by_dx[dx][0] for dx in grids], "o-", label=variant)
+        ax.fill_between(grids, [min(by_dx[dx]) for dx in grids],
+                        [max(by_dx[dx]) for dx in grids], color=line.get_color(), alpha=0.2)
+    ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.invert_xaxis()
+    ax.set_xlabel("dx [m]")
+    ax.set_ylabel("saturated / dry crack length at 1 ms")
+    ax.set_title("The paper's claim (above 1: saturated faster) against the grid")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def run_folder(outdir, variant, case, dx, factor):
     name = f"{variant.replace(' ', '-')}-{case}-dx{dx:g}"
     return outdir / (name if factor == 1.0 else f"{name}-dt{factor:g}")
@@ -256,7 +287,7 @@ def main():
     args = parser.parse_args()
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
-    rows, claims = [], {}
+    rows, claims, ratios = [], {}, {}
     for dx in args.dx:
         for factor in args.dt_factors:
             for variant in args.only:
@@ -281,6 +312,7 @@ def main():
                     f"{variant} (dx {dx:g}, dt x {factor:g})"
                 claims[label] = (variant, claim(found if any(r["case"] == "dry" for r in found)
                                                 else default_dry + found))
+                ratios[(variant, dx, factor)] = claims[label][1]
                 rows += [r for r in found if r["variant"] == variant]
     write_csv(outdir / "study.csv", rows, COLUMNS)
     done = [r for r in rows if r["status"] == "done"]
@@ -288,6 +320,8 @@ def main():
     if args.data:
         Path(args.data).parent.mkdir(parents=True, exist_ok=True)
         write_csv(args.data, done, CONVERGENCE_COLUMNS)
+    if len(args.dx) > 1:
+        plot_ratios(outdir / "ratio_vs_dx.png", ratios)
     text = markdown(rows, claims)
     (outdir / "study.md").write_text(text + "\n")
     print(text)

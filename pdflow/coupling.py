@@ -44,7 +44,7 @@ class StaggeredPoroelastic(CentralDifference):
         f = self.solid.force(self.u)
         pressure = self.flow.fe_force_density()
         if self.power is not None:
-            self._pressure_force = np.array(pressure, copy=True)
+            self._pressure_force = pressure   # the flow's force array: rewritten next step
         f += pressure
         return f
 

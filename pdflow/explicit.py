@@ -72,7 +72,7 @@ class CentralDifference:
 
     def track_power(self):
         """Sum the loads' and the pressure's work and the damping's dissipation from now on
-        (output.energy): a copy of v and of the body force a step."""
+        (output.energy): a copy of v and one field-sized product a step."""
         self.power = SolidPower(self.rho, self.damping, self.grid.dx * self.grid.dx)
 
     def pressure_force_density(self):
@@ -87,7 +87,7 @@ class CentralDifference:
             f = self.internal_force()
         b = self.loads.body_force(self.t)
         if self.power is not None:
-            self._body_force = np.array(b, copy=True)
+            self._body_force = b          # the loads' own array: unchanged until the next t
         np.add(f, b, out=f)
         return np.divide(f, self.rho, out=f)
 

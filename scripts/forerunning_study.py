@@ -100,8 +100,8 @@ VARIANTS = {
 }
 CONVERGENCE_COLUMNS = ("variant", "case", "dx", "dt", "m_r", "crack_0.5ms", "crack_1ms",
                        "front_0.5ms", "front_1ms", "events")
-COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status", "crack_0.3ms", "crack_0.6ms", "crack_1ms",
-           "front_0.3ms", "front_0.6ms", "front_1ms", "events", "edge_damage",
+COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status", "crack_0.3ms",
+           "crack_0.6ms", "crack_1ms", "front_0.3ms", "front_0.6ms", "front_1ms", "events", "edge_damage",
            "mean_tip_speed", "max_pressure_ahead", "wall_time")
 
 

@@ -19,8 +19,8 @@ terms) gives, per unit thickness and summed over the steps,
                                                    was not fracture), filled at p_theta
 
 so that injection_work = fluid_stored_energy + coupling_work + viscous_dissipation +
-domain_change_work up to the solver's tolerance, on the free rows; prescribed (drained) rows at zero excess pressure do
-no work. A cavitation floor changes p after the solve, which this balance does not see.
+domain_change_work up to the solver's tolerance, on the free rows; prescribed (drained)
+rows at zero excess pressure do no work. A cavitation floor changes p after the solve, which this balance does not see.
 S dp is taken as A dp / scale - theta dt H dp (A = S + theta dt H, as the solver holds it),
 so flow that has released S (``FrozenThetaStep``) is accounted for too. Each rank keeps its
 own partial sums (``local``).

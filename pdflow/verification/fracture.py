@@ -121,6 +121,9 @@ def tip_column_loads(run, scene):
     (a bond broken from the start counts as broken at t = 0)."""
     p_c, threshold = griffith_exact(scene), scene["fracture"]["crack_threshold"]
     bonds = run.summary()["results"]["tip_bonds"]
+
+    def load(t):
+        return griffith_load(scene, t) / p_c if np.isfinite(t) else np.nan
     rows = []
     for column in sorted({b["column"] for b in bonds}):
         mine = [b for b in bonds if b["column"] == column]
@@ -131,10 +134,6 @@ def tip_column_loads(run, scene):
         share = np.cumsum(weights[order]) / weights.sum()
         cracked = times[order][np.searchsorted(share, threshold - 1e-12)]
         short = min(t for t, b in zip(times, mine) if b["length"] == shortest)
-
-        def load(t):
-            return griffith_load(scene, t) / p_c if np.isfinite(t) else np.nan
-
         rows.append({"column": column, "bonds": len(mine), "first": load(times.min()),
                      "shortest": load(short), "cracked": load(cracked),
                      "last": load(times.max())})

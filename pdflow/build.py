@@ -39,6 +39,7 @@ from pdflow.observers.event_maps import EventMaps
 from pdflow.observers.field_maps import FieldMaps, maps_wanted
 from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_lag import FluidLag
+from pdflow.observers.leak_off import LeakOff
 from pdflow.observers.fluid_volume import FluidVolume
 from pdflow.observers.probes import Probes, probes_title
 from pdflow.observers.tip_bonds import TipBonds
@@ -57,7 +58,7 @@ TIP_SPEED_WINDOW = 0.02
 
 #: every observer kind, for the history's reserved column names
 OBSERVER_KINDS = (Probes, energy.Energy, CrackOpening, Crack, FluidVolume, FluidLag,
-                  FlowSolver)
+                  LeakOff, FlowSolver)
 
 
 def build(scene, comm=None):
@@ -273,6 +274,9 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro, model=N
         if frac is not None and np.isfinite(flow["min_pressure"]):
             found.append(FluidLag(comm, grid, flow_problem,
                                   crack_rows(crack_line(frac), grid)))
+        if out["leak_off"]:
+            found.append(LeakOff(comm, grid, flow_problem, crack_rows(crack_line(frac), grid),
+                                 crack, poro.storage, poro.mobility))
         found.append(FlowSolver(flow_problem.solver))
     for spec in scene["results"]:
         found.append(result_observer(scene, spec, grid, solid.material, poro))

@@ -15,7 +15,8 @@ import numpy as np
 
 from pdflow import build
 from pdflow.analysis import plots
-from pdflow.observers import consolidation, crack, energy, event_maps, field_maps, probes
+from pdflow.observers import (consolidation, crack, energy, event_maps, field_maps,
+                              leak_off, probes)
 from pdflow.observers.crack_opening import CrackOpening
 from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_lag import FluidLag
@@ -82,6 +83,15 @@ def redraw_consolidation(run, outdir):
     return [consolidation.FIGURE] if observers else []
 
 
+def redraw_leak_off(run, outdir):
+    h = run.history
+    if "volume_leaked" not in h:
+        return []
+    plots.plot_leak_off(os.path.join(outdir, leak_off.FIGURE), h["time"], h["volume_leaked"],
+                        h["volume_leaked_carter"])
+    return [leak_off.FIGURE]
+
+
 def redraw_crack(run, outdir):
     h = run.history
     if "crack_length" not in h:
@@ -120,7 +130,7 @@ def redraw_event_maps(run, outdir):
 
 
 REDRAWS = (redraw_probes, redraw_energy, redraw_consolidation, redraw_crack, redraw_maps,
-           redraw_event_maps)
+           redraw_event_maps, redraw_leak_off)
 
 
 def redraw(run, outdir):

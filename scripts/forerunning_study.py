@@ -20,6 +20,11 @@ with several grids OUTDIR/ratio_vs_dx.png plots the saturated / dry ratio agains
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
         [--cases dry saturated injection] [--set k=v ...] [--data PATH] [--read-only]
+        [--list | --task N]
+
+On a cluster each run can be one task of an array job (jobs/slurm/pdflow-study-array.sbatch):
+``--list`` prints the runs, ``--task N`` makes the N-th alone, and ``--read-only`` with the
+same grids and steps writes the tables from the finished runs.
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -28,6 +33,7 @@ every run (a larger specimen, say: ``--set domain.width=2.0``).
 import argparse
 import csv
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -270,6 +276,21 @@ def write_csv(path, rows, columns):
         writer.writerows(rows)
 
 
+def task_lines(args):
+    """One line of arguments per run of the study (variant, case, dx, dt factor), which run
+    alone make that run; the dry case of a variant that leaves it alone is the default's."""
+    lines = []
+    for dx in args.dx:
+        for factor in args.dt_factors:
+            for variant in args.only:
+                _, *per_case = VARIANTS[variant]
+                for (case, _), extra in zip(CASES, per_case):
+                    if extra is not None and case in args.cases:
+                        lines.append(f"--only '{variant}' --cases {case} --dx {dx:g} "
+                                     f"--dt-factors {factor:g}")
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="pdflow-out/forerunning-study")
@@ -284,7 +305,21 @@ def main():
     parser.add_argument("--data", help="also write the convergence table here")
     parser.add_argument("--read-only", action="store_true",
                         help="read the finished runs, run nothing (tables of what exists)")
+    parser.add_argument("--list", action="store_true",
+                        help="print the study's runs, one line of this script's arguments "
+                             "each (an array job's tasks: jobs/study_task.sh), run nothing")
+    parser.add_argument("--task", type=int, default=None, metavar="N",
+                        help="make only the N-th run of --list (from 0) and write no tables: "
+                             "one array task; --read-only afterwards assembles them")
     args = parser.parse_args()
+    tasks = task_lines(args)
+    if args.list:
+        print("\n".join(tasks))
+        return 0
+    if args.task is not None:
+        if not 0 <= args.task < len(tasks):
+            raise SystemExit(f"--task {args.task}: the study has runs 0..{len(tasks) - 1}")
+        args = parser.parse_args(sys.argv[1:] + shlex.split(tasks[args.task]))
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     rows, claims, ratios = [], {}, {}
@@ -314,6 +349,8 @@ def main():
                                                 else default_dry + found))
                 ratios[(variant, dx, factor)] = claims[label][1]
                 rows += [r for r in found if r["variant"] == variant]
+    if args.task is not None:
+        return 0
     write_csv(outdir / "study.csv", rows, COLUMNS)
     done = [r for r in rows if r["status"] == "done"]
     write_csv(outdir / "convergence.csv", done, CONVERGENCE_COLUMNS)

@@ -211,6 +211,26 @@ def test_kgd_toughness_number_by_hand():
 
 # ---------------------------------------------------------------- waves
 
+def test_the_k_vertex_is_critical_and_holds_the_injected_volume():
+    """Zero viscosity: the uniform-pressure crack of the injected volume is at K_I = K_Ic
+    (K_I = p sqrt(pi l), Sneddon's volume 2 pi p l^2 / E'), at every time, with l ~ t^(2/3),
+    w(0) ~ t^(1/3), p ~ t^(-1/3); by hand at 2 MPa m^0.5, 1e-4 m^2/s, 100 s."""
+    K_Ic = 2.0e6
+    vertex = fe.kgd_toughness_vertex(E_PRIME, K_Ic, Q0, T)
+    l, p = vertex["l"], vertex["p"]
+    assert p * np.sqrt(np.pi * l) == pytest.approx(K_Ic, rel=1e-12)
+    assert fe.sneddon_volume(l, p, E_PRIME) == pytest.approx(Q0 * T, rel=1e-12)
+    assert l == pytest.approx((E_PRIME * Q0 * T / (2.0 * np.sqrt(np.pi) * K_Ic)) ** (2 / 3))
+    assert l == pytest.approx(6.0944, rel=1e-4)          # (1.0667e8 / 7.0898e6)^(2/3)
+    area, _ = integrate.quad(lambda x: fe.kgd_toughness_opening(x, E_PRIME, K_Ic, Q0, T),
+                             -l, l, epsabs=0.0, epsrel=1e-10)
+    assert area == pytest.approx(Q0 * T, rel=1e-8)
+    assert fe.kgd_toughness_opening(0.0, E_PRIME, K_Ic, Q0, T) == pytest.approx(vertex["w0"])
+    later = fe.kgd_toughness_vertex(E_PRIME, K_Ic, Q0, 8.0 * T)
+    for key, factor in (("l", 4.0), ("w0", 2.0), ("p", 0.5)):
+        assert later[key] / vertex[key] == pytest.approx(factor, rel=1e-12), key
+
+
 def test_wave_speeds_of_a_poisson_solid():
     """nu = 1/4: lambda = G, c_p = sqrt(3) c_s, and Rayleigh's c_R^2 = (2 - 2/sqrt(3)) c_s^2;
     E = 10 GPa, rho = 2500 kg/m^3: c_s = sqrt(4e9 / 2500) = 1264.9 m/s, c_R = 1163.0 m/s."""

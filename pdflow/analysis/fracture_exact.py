@@ -1,6 +1,7 @@
 """Analytical solutions for pdflow's fracture verification: Sneddon's pressurised crack and its
 finite-width stress-intensity factor, Griffith's critical pressure, the viscosity-dominated KGD
-hydraulic fracture (the M-vertex), and the elastic wave speeds (P, S, Rayleigh).
+hydraulic fracture (the M-vertex) and its toughness-dominated limit (the K-vertex), Carter's
+leak-off, and the elastic wave speeds (P, S, Rayleigh).
 
 Plane strain throughout, E' = E / (1 - nu^2); SI units; crack along x, opening w across it.
 The elasticity of a crack |x| < l with opening w(x) and net pressure p(x) (pressure less the
@@ -307,6 +308,49 @@ def kgd_toughness_number(K_Ic, E_prime, mu, Q0):
     not derived here)."""
     K_prime = 4.0 * np.sqrt(2.0 / np.pi) * K_Ic
     return K_prime / (E_prime**3 * 12.0 * mu * Q0) ** 0.25
+
+
+def kgd_toughness_vertex(E_prime, K_Ic, Q0, t):
+    """The K-vertex (zero viscosity): a Griffith crack under a uniform net pressure p that
+    holds the injected volume Q0 t and is critical, p sqrt(pi l) = K_Ic. Its volume
+    2 pi p l^2 / E' (``sneddon_volume``) = 2 sqrt(pi) K_Ic l^(3/2) / E' = Q0 t gives
+
+        l = (E' Q0 t / (2 sqrt(pi) K_Ic))^(2/3),  p = K_Ic / sqrt(pi l),
+        w(0) = 4 p l / E' = 4 K_Ic sqrt(l) / (sqrt(pi) E'),
+
+    so l ~ t^(2/3), w(0) ~ t^(1/3), p ~ t^(-1/3); the opening is Sneddon's ellipse."""
+    l = (E_prime * Q0 * t / (2.0 * np.sqrt(np.pi) * K_Ic)) ** (2.0 / 3.0)
+    p = K_Ic / np.sqrt(np.pi * l)
+    return {"l": l, "p": p, "w0": 4.0 * p * l / E_prime, "volume": Q0 * t}
+
+
+def kgd_toughness_opening(x, E_prime, K_Ic, Q0, t):
+    """The K-vertex's opening w(x, t) (zero for |x| >= l)."""
+    vertex = kgd_toughness_vertex(E_prime, K_Ic, Q0, t)
+    return sneddon_opening(x, vertex["l"], vertex["p"], E_prime)
+
+
+# --------------------------------------------------------------------------------------
+# Carter (1957): leak-off from a crack face into a half-space by one-dimensional diffusion
+# --------------------------------------------------------------------------------------
+
+
+def carter_coefficient(storage, mobility):
+    """The fluid volume a face takes per unit area, per Pa of pressure step, per sqrt(s):
+    a half-space z > 0 of storage S and diffusivity c = k / (mu S) whose face pressure steps
+    by dp at t = 0 holds S dp erfc(z / (2 sqrt(c t))), whose integral over z is
+    S dp 2 sqrt(c t / pi) = 2 dp sqrt(k S t / (pi mu)): Carter's sqrt(t) law, compressibility-
+    controlled (Howard & Fast 1957, Drilling and Production Practice, API, App. by Carter)."""
+    return 2.0 * np.sqrt(storage * mobility / np.pi)
+
+
+def carter_leaked(t, step_times, steps, storage, mobility):
+    """Volume per unit face area taken by time t when the face pressure changes by
+    ``steps[k]`` at ``step_times[k]`` (Duhamel's sum of the step response); steps after t
+    count nothing."""
+    step_times, steps = np.asarray(step_times, dtype=float), np.asarray(steps, dtype=float)
+    elapsed = np.sqrt(np.clip(t - step_times, 0.0, None))
+    return carter_coefficient(storage, mobility) * float(np.sum(steps * elapsed))
 
 
 # --------------------------------------------------------------------------------------

@@ -4,6 +4,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
 
 PROBE_UNITS = {"u_x": "m", "u_y": "m", "v_x": "m/s", "v_y": "m/s", "dilatation": "-",
                "pressure": "Pa"}
@@ -38,6 +39,27 @@ def plot_energy(path, times, kinetic, strain):
     ax.set_ylabel("energy [J/m]")
     ax.legend()
     ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_leak_off(path, times, leaked, carter):
+    """The fluid the rock took from the crack, and Carter's estimate, over time; their
+    ratio below."""
+    times, leaked, carter = (np.asarray(a, dtype=float) for a in (times, leaked, carter))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    top.plot(times, leaked, label="run: s_r int p dA")
+    top.plot(times, carter, "k--", lw=1, label="Carter (1D, the run's crack and pressure)")
+    top.set_ylabel("leaked [m$^2$]")
+    top.legend(fontsize="small")
+    ratio = np.divide(leaked, carter, out=np.full_like(leaked, np.nan), where=carter > 0)
+    bottom.plot(times, ratio)
+    bottom.axhline(1.0, color="0.6", lw=0.8)
+    bottom.set_ylabel("run / Carter")
+    bottom.set_xlabel("time [s]")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

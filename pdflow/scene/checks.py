@@ -46,6 +46,7 @@ def check_dynamic(scene):
     check_time(scene["time"])
     check_output(scene)
     check_tip_bonds(scene)
+    check_leak_off(scene)
     check_probes(scene)
     check_results(scene)
     check_flow(scene)
@@ -93,6 +94,19 @@ def check_tip_bonds(scene):
         raise SceneError(f"output.tip_bonds = {scene['output']['tip_bonds']}: the log is of the "
                          "bonds ahead of fracture.initial_crack's tip; this scene has none "
                          "(set output.tip_bonds = 0)")
+
+
+def check_leak_off(scene):
+    if not scene["output"]["leak_off"]:
+        return
+    flow = scene["flow"]
+    if flow is None or scene["fracture"] is None:
+        raise SceneError("output.leak_off = true: the leak-off is of a crack's fluid into the "
+                         "rock; this scene needs both a flow and a fracture section (set "
+                         "output.leak_off = false)")
+    if flow["biot"] != 0.0:
+        raise SceneError(f"output.leak_off = true needs flow.biot = 0 (got {flow['biot']:g}): "
+                         "the rock's fluid is then s_r p, which the leak-off measures")
 
 
 def check_probes(scene):

@@ -16,7 +16,9 @@ run's wall time (and m_r). What each compares:
 - kgd: at the end time, the half-length (the main crack's tip: its broken bonds), the open
   length (opened by a tenth of w(0) or more), the inlet opening (x = dx/2) and the inlet net
   pressure (the p_inlet probe) against the zero-toughness similarity solution, and the
-  crack's volume against the injected one.
+  crack's volume against the injected one;
+- kgd-toughness: the same quantities against the K-vertex (zero viscosity: the critical
+  Griffith crack that holds the injected volume, whose pressure is uniform).
 """
 
 import numpy as np
@@ -156,6 +158,29 @@ def kgd_exact(scene, t, dx):
     return solution
 
 
+def kgd_toughness_exact(scene, t, dx):
+    """The K-vertex at t: l, the opening and net pressure at x = dx/2, the open length."""
+    E_prime, Q0 = plane_strain_modulus(scene), kgd_rate(scene)
+    K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
+    solution = exact.kgd_toughness_vertex(E_prime, K_Ic, Q0, t)
+    solution["w0"] = float(exact.kgd_toughness_opening(0.5 * dx, E_prime, K_Ic, Q0, t))
+    solution["p0"] = solution["p"]
+    solution["l_open"] = open_length(solution["l"], solution["w0"],
+                                     lambda x: exact.kgd_toughness_opening(x, E_prime, K_Ic,
+                                                                           Q0, t))
+    return solution
+
+
+#: the exact solution of each KGD scene: (the similarity solution it is compared with, at t)
+KGD_VERTICES = {"kgd": ("zero-toughness similarity (M-vertex)", kgd_exact),
+                "kgd-toughness": ("zero-viscosity K-vertex", kgd_toughness_exact)}
+
+
+def kgd_vertex(scene):
+    """(name, exact(scene, t, dx)) of a KGD scene, by its name."""
+    return KGD_VERTICES[scene["name"]]
+
+
 def open_length(l, w0, opening, fraction=None):
     """Where the exact opening falls to ``fraction`` (the crack opening observer's) of w0."""
     from scipy.optimize import brentq
@@ -168,7 +193,7 @@ def measure_kgd(run, scene):
     h = run.history()
     t, dx = h["time"][-1], scene["grid"]["dx"]
     model = scene["fracture"]["volume_coupling"]
-    solution = kgd_exact(scene, t, dx)
+    solution = kgd_vertex(scene)[1](scene, t, dx)
     rows = [row(run, scene, quantity, solution[key], h[column][-1], model)
             for quantity, column, key in KGD_QUANTITIES]
     rows.append(row(run, scene, "crack volume / injected", 1.0,

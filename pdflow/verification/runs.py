@@ -29,6 +29,12 @@ def environment():
     return env
 
 
+def launcher():
+    """The MPI launcher before the rank count: ``PDFLOW_LAUNCH`` (a cluster's "srun -n"),
+    else this machine's "mpirun --oversubscribe -n"."""
+    return os.environ.get("PDFLOW_LAUNCH", "mpirun --oversubscribe -n").split()
+
+
 @dataclass
 class Run:
     """One ``python -m pdflow run`` and its output folder."""
@@ -93,7 +99,7 @@ def run_pdflow(out, scene, overrides=(), extra=(), timeout=900, ranks=1):
     args += list(extra)
     command = [sys.executable, "-m", "pdflow", *args]
     if ranks > 1:
-        command = ["mpirun", "--oversubscribe", "-n", str(ranks), *command]
+        command = [*launcher(), str(ranks), *command]
     start = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
                           env=environment(), cwd=ROOT)
@@ -103,17 +109,35 @@ def run_pdflow(out, scene, overrides=(), extra=(), timeout=900, ranks=1):
 
 def finished_run(out, scene):
     """The Run of ``out`` if it holds a finished run of the resolved ``scene`` (summary.json
-    says done, for the same scene hash), else None: a long study reads it again instead of
-    repeating it."""
+    says done, for the same scene hash, or its scene.yaml read today resolves to the same
+    scene: a run written before a field with a default was added), else None: a long study
+    reads it again instead of repeating it."""
     from pdflow.io import checkpoint
     path = Path(out) / "summary.json"
     if not path.exists():
         return None
     summary = json.loads(path.read_text())
-    if summary.get("status") != "done" or \
-            summary.get("scene_sha256") != checkpoint.scene_hash(scene):
+    if summary.get("status") != "done":
+        return None
+    wanted = checkpoint.scene_hash(scene)
+    if summary.get("scene_sha256") != wanted and not same_scene_today(Path(out), wanted):
         return None
     return Run([], Path(out), 0, "", "", summary["wall_time"])
+
+
+def same_scene_today(out, wanted_hash):
+    """Whether the run's scene.yaml, loaded with today's fields and defaults, hashes to
+    ``wanted_hash``."""
+    from pdflow.errors import SceneError
+    from pdflow.io import checkpoint
+    from pdflow.scene import load_scene
+    written = out / "scene.yaml"
+    if not written.is_file():
+        return False
+    try:
+        return checkpoint.scene_hash(load_scene(str(written))) == wanted_hash
+    except SceneError:
+        return False
 
 
 def first_run(out, scene, overrides=()):

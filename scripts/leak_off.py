@@ -1,0 +1,150 @@
+#!/usr/bin/env python3
+"""Leak-off of a KGD crack into a permeable rock against Carter's one-dimensional law: the
+kgd-leakoff scene on a series of grids (and permeabilities), the run's rock fluid s_r int p
+over Carter's sum for the run's own crack history and face pressure (output.leak_off), as
+histories and at the end, with the ratio extrapolated to dx -> 0 from the three finest grids.
+
+    python scripts/leak_off.py [-o pdflow-out/leak-off] [--ranks 2]
+        [--dx 0.01 0.005 0.0025] [--permeability 3e-15] [--data docs/data/leak_off.csv]
+        [--figure docs/figures/leak_off.png]
+
+Finished runs are read again (same scene hash); prints a Markdown table.
+"""
+
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from pdflow.io import read_run  # noqa: E402
+from pdflow.scene import load_scene  # noqa: E402
+from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
+
+SCENE = "kgd-leakoff"
+#: the history's ratio is also reported at these times [s]
+TIMES = (3.0e-3, 6.0e-3, 1.2e-2)
+
+
+def run_case(outdir, dx, k, ranks):
+    overrides = [f"grid.dx={dx}", f"flow.permeability={k}"]
+    scene = load_scene(SCENE, overrides)
+    out = outdir / f"dx{dx:.4g}-k{k:.3g}"
+    run = finished_run(out, scene) or run_pdflow(out, SCENE, overrides, timeout=24 * 3600,
+                                                 ranks=ranks)
+    if run.returncode != 0:
+        raise SystemExit(f"{out}: {run.exit_text()}")
+    return out, run.wall
+
+
+def measure(out, seconds):
+    run = read_run(out)
+    h, leak = run.history, run.summary["results"]["leak_off"]
+    t = np.asarray(h["time"])
+    ratio = np.asarray(h["volume_leaked"]) / np.asarray(h["volume_leaked_carter"])
+    at = {when: float(np.interp(when, t, ratio)) for when in TIMES}
+    return {"dx": run.scene["grid"]["dx"], "permeability": run.scene["flow"]["permeability"],
+            "leaked": leak["leaked"], "carter": leak["carter"],
+            "ratio": leak["leaked_over_carter"], "leaked_over_injected":
+                leak["leaked_over_injected"],
+            "diffusion_over_crack": leak["diffusion_over_crack"],
+            "diffusion_over_dx": leak["diffusion_length"] / run.scene["grid"]["dx"],
+            "crack_length": float(h["crack_length"][-1]),
+            "crack_to_injected": run.summary["results"]["fluid_volume"]["crack_to_injected"],
+            "wall_time": seconds, "at": at, "history": (t, ratio)}
+
+
+def extrapolated(rows):
+    """(order, dx -> 0 value) of the end ratio from the three finest grids (a halving
+    series); None if fewer than three or not monotone."""
+    rows = sorted(rows, key=lambda r: r["dx"])[:3]
+    if len(rows) < 3:
+        return None
+    fine, mid, coarse = (r["ratio"] for r in rows)
+    if (coarse - mid) * (mid - fine) <= 0.0:
+        return None
+    order = math.log2((coarse - mid) / (mid - fine))
+    return order, fine + (fine - mid) / (2.0 ** order - 1.0)
+
+
+def table(rows):
+    heads = ["k [m^2]", "dx [m]", "sqrt(c t)/dx", "sqrt(c t)/crack", "leaked/injected",
+             "crack/injected"] + [f"run/Carter at {1e3 * t:g} ms" for t in TIMES] + ["wall [s]"]
+    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    for r in rows:
+        cells = [f"{r['permeability']:.3g}", f"{r['dx']:.4g}", f"{r['diffusion_over_dx']:.2f}",
+                 f"{r['diffusion_over_crack']:.3f}", f"{r['leaked_over_injected']:.4f}",
+                 f"{r['crack_to_injected']:.4f}"] + \
+                [f"{r['at'][t]:.4f}" for t in TIMES] + [f"{r['wall_time']:.0f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_data(path, rows):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fields = ["permeability", "dx", "diffusion_over_dx", "diffusion_over_crack", "leaked",
+              "carter", "ratio", "leaked_over_injected", "crack_length", "crack_to_injected",
+              "wall_time"]
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(fields + [f"ratio_at_{1e3 * t:g}ms" for t in TIMES])
+        for r in rows:
+            writer.writerow([f"{r[name]:.6g}" for name in fields] +
+                            [f"{r['at'][t]:.6g}" for t in TIMES])
+
+
+def draw(path, rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in rows:
+        t, ratio = r["history"]
+        keep = t > 2.0e-4
+        ax.plot(1e3 * t[keep], ratio[keep],
+                label=f"k = {r['permeability']:.3g} m$^2$, dx = {1e3 * r['dx']:g} mm")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_xlabel("t [ms]")
+    ax.set_ylabel("leaked by the run / Carter's")
+    ax.set_title("kgd-leakoff: the rock's fluid over Carter's 1D leak-off")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", default="pdflow-out/leak-off")
+    parser.add_argument("--ranks", type=int, default=2)
+    parser.add_argument("--dx", type=float, nargs="+", default=[0.01, 0.005, 0.0025])
+    parser.add_argument("--permeability", type=float, nargs="+", default=[3.0e-15])
+    parser.add_argument("--data", default=None, help="write the table as CSV here")
+    parser.add_argument("--figure", default=None, help="draw the ratio histories here")
+    args = parser.parse_args()
+    outdir = Path(args.output)
+    outdir.mkdir(parents=True, exist_ok=True)
+    rows = [measure(*run_case(outdir, dx, k, args.ranks))
+            for k in args.permeability for dx in args.dx]
+    print(table(rows))
+    for k in args.permeability:
+        estimate = extrapolated([r for r in rows if r["permeability"] == k])
+        if estimate is not None:
+            print(f"k = {k:.3g}: end ratio extrapolated to dx -> 0: {estimate[1]:.4f} "
+                  f"(observed order {estimate[0]:.2f})")
+    if args.data:
+        write_data(Path(args.data), rows)
+    if args.figure:
+        draw(Path(args.figure), rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

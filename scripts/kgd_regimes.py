@@ -97,23 +97,27 @@ def measure(run, scene, scale):
     row = {"dx": scene["grid"]["dx"], "m_r": scene["grid"]["m_r"], "scale": scale,
            "wall_time": run.summary()["wall_time"],
            "crack_to_injected": float(h["volume_crack"][-1] / h["volume_injected"][-1])}
+    half = t >= 0.5 * t[-1]
     for label, column, key, _ in QUANTITIES:
         row[f"{key}_error"] = float(h[column][-1] / exact[key][-1] - 1.0)
+        row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])
     return row, (t, h, exact)
 
 
 def table(name, rows):
     vertex, _ = fracture.kgd_vertex(load_scene(name))
-    heads = ["dx [m]", "m_r", "body"] + [f"{label} error / slope"
+    heads = ["dx [m]", "m_r", "body"] + [f"{label}: end / mean error, slope"
                                          for label, _, _, _ in QUANTITIES] + \
         ["crack/injected", "wall [s]"]
-    lines = [f"{name} against the {vertex} at the end time; slope of the history over the "
-             "run's second half (exact: 2/3, 2/3, 1/3, -1/3)", "",
+    lines = [f"{name} against the {vertex}: the error at the end time, the mean of "
+             "run / exact - 1 over the run's second half, and the slope of the history "
+             "there (exact: 2/3, 2/3, 1/3, -1/3)", "",
              "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for r in rows:
         cells = [f"{r['dx']:.4g}", f"{r['m_r']:g}", f"x{r['scale']:g}"] + \
-            [f"{100 * r[key + '_error']:+.1f} % / {r[key + '_slope']:.3f}"
+            [f"{100 * r[key + '_error']:+.1f} / {100 * r[key + '_mean_error']:+.1f} %, "
+             f"{r[key + '_slope']:.3f}"
              for _, _, key, _ in QUANTITIES] + \
             [f"{r['crack_to_injected']:.4f}", f"{r['wall_time']:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -131,9 +135,8 @@ def write_data(path, rows):
 
 
 def draw(path, name, series):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from pdflow.analysis import plots
+    plt = plots.plt
     vertex, _ = fracture.kgd_vertex(load_scene(name))
     fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
     for (row, (t, h, exact)) in series:
@@ -153,10 +156,7 @@ def draw(path, name, series):
     axes[0].set_ylabel("[m]")
     axes[3].set_ylabel("[Pa]")
     fig.suptitle(f"{name}: histories against the {vertex}")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    plots.save(fig, path)
 
 
 def main():

@@ -5,15 +5,17 @@ over Carter's sum for the run's own crack history and face pressure (output.leak
 histories and at the end, with the ratio extrapolated to dx -> 0 from the three finest grids.
 
     python scripts/leak_off.py [-o pdflow-out/leak-off] [--ranks 2]
-        [--dx 0.01 0.005 0.0025] [--permeability 3e-15] [--data docs/data/leak_off.csv]
-        [--figure docs/figures/leak_off.png]
+        [--runs 3e-15:0.01 3e-15:0.005 3e-15:0.0025 3e-14:0.01 3e-14:0.005]
+        [--data docs/data/leak_off.csv] [--figure docs/figures/leak_off.png]
+
+Each run is K:DX, a permeability [m^2] and a grid [m]; the default's second rock has ten
+times the permeability, a diffusion length of about 0.4 times the crack: beyond Carter.
 
 Finished runs are read again (same scene hash); prints a Markdown table.
 """
 
 import argparse
 import csv
-import math
 import sys
 from pathlib import Path
 
@@ -46,7 +48,8 @@ def measure(out, seconds):
     run = read_run(out)
     h, leak = run.history, run.summary["results"]["leak_off"]
     t = np.asarray(h["time"])
-    ratio = np.asarray(h["volume_leaked"]) / np.asarray(h["volume_leaked_carter"])
+    leaked, carter = np.asarray(h["volume_leaked"]), np.asarray(h["volume_leaked_carter"])
+    ratio = np.divide(leaked, carter, out=np.full_like(leaked, np.nan), where=carter > 0)
     at = {when: float(np.interp(when, t, ratio)) for when in TIMES}
     return {"dx": run.scene["grid"]["dx"], "permeability": run.scene["flow"]["permeability"],
             "leaked": leak["leaked"], "carter": leak["carter"],
@@ -56,20 +59,20 @@ def measure(out, seconds):
             "diffusion_over_dx": leak["diffusion_length"] / run.scene["grid"]["dx"],
             "crack_length": float(h["crack_length"][-1]),
             "crack_to_injected": run.summary["results"]["fluid_volume"]["crack_to_injected"],
-            "wall_time": seconds, "at": at, "history": (t, ratio)}
+            "wall_time": seconds, "at": at, "history": (t, ratio),
+            "diffusivity": leak["diffusion_length"] ** 2 / t[-1]}
 
 
 def extrapolated(rows):
-    """(order, dx -> 0 value) of the end ratio from the three finest grids (a halving
-    series); None if fewer than three or not monotone."""
-    rows = sorted(rows, key=lambda r: r["dx"])[:3]
-    if len(rows) < 3:
+    """The end ratio at dx -> 0 from the two finest grids, taking the error first order in
+    dx / sqrt(c t) (the nodes beside the crack put its pressure a half cell into the rock at
+    once: an excess leak of about S p dx / 2 per face); None with fewer than two grids."""
+    rows = sorted(rows, key=lambda r: r["dx"])[:2]
+    if len(rows) < 2:
         return None
-    fine, mid, coarse = (r["ratio"] for r in rows)
-    if (coarse - mid) * (mid - fine) <= 0.0:
-        return None
-    order = math.log2((coarse - mid) / (mid - fine))
-    return order, fine + (fine - mid) / (2.0 ** order - 1.0)
+    fine, coarse = rows
+    ratio = coarse["diffusion_over_dx"] / fine["diffusion_over_dx"]    # 1/2 for halved dx
+    return (fine["ratio"] - ratio * coarse["ratio"]) / (1.0 - ratio)
 
 
 def table(rows):
@@ -99,46 +102,48 @@ def write_data(path, rows):
 
 
 def draw(path, rows):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7, 4))
+    from pdflow.analysis import plots
+    plt = plots.plt
+    fig, (ax, resolved) = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
     for r in rows:
         t, ratio = r["history"]
         keep = t > 2.0e-4
-        ax.plot(1e3 * t[keep], ratio[keep],
-                label=f"k = {r['permeability']:.3g} m$^2$, dx = {1e3 * r['dx']:g} mm")
-    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+        label = f"k = {r['permeability']:.3g} m$^2$, dx = {1e3 * r['dx']:g} mm"
+        ax.plot(1e3 * t[keep], ratio[keep], label=label)
+        resolved.plot(np.sqrt(r["diffusivity"] * t[keep]) / r["dx"], ratio[keep], label=label)
+    for axis in (ax, resolved):
+        axis.axhline(1.0, color="k", lw=0.8, ls="--")
+        axis.grid(alpha=0.3)
     ax.set_xlabel("t [ms]")
     ax.set_ylabel("leaked by the run / Carter's")
     ax.set_title("kgd-leakoff: the rock's fluid over Carter's 1D leak-off")
-    ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    resolved.set_xscale("log")
+    resolved.set_xlabel("diffusion length sqrt(c t) / dx")
+    resolved.set_title("the same against the diffusion length in cells")
+    plots.save(fig, path)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="pdflow-out/leak-off")
     parser.add_argument("--ranks", type=int, default=2)
-    parser.add_argument("--dx", type=float, nargs="+", default=[0.01, 0.005, 0.0025])
-    parser.add_argument("--permeability", type=float, nargs="+", default=[3.0e-15])
+    parser.add_argument("--runs", nargs="+", metavar="K:DX",
+                        default=["3e-15:0.01", "3e-15:0.005", "3e-15:0.0025", "3e-14:0.01",
+                                 "3e-14:0.005"])
     parser.add_argument("--data", default=None, help="write the table as CSV here")
     parser.add_argument("--figure", default=None, help="draw the ratio histories here")
     args = parser.parse_args()
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
-    rows = [measure(*run_case(outdir, dx, k, args.ranks))
-            for k in args.permeability for dx in args.dx]
+    cases = [tuple(float(v) for v in text.split(":")) for text in args.runs]
+    rows = [measure(*run_case(outdir, dx, k, args.ranks)) for k, dx in cases]
     print(table(rows))
-    for k in args.permeability:
+    for k in sorted({k for k, _ in cases}):
         estimate = extrapolated([r for r in rows if r["permeability"] == k])
         if estimate is not None:
-            print(f"k = {k:.3g}: end ratio extrapolated to dx -> 0: {estimate[1]:.4f} "
-                  f"(observed order {estimate[0]:.2f})")
+            print(f"k = {k:.3g}: end ratio extrapolated to dx -> 0 (first order in "
+                  f"dx / sqrt(c t), two finest grids): {estimate:.4f}")
     if args.data:
         write_data(Path(args.data), rows)
     if args.figure:

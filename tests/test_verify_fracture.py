@@ -72,6 +72,27 @@ def test_kgd_scene_is_viscosity_dominated_and_quasi_static():
     assert l_end < 0.25 * scene["domain"]["width"]
 
 
+def test_kgd_toughness_scene_is_toughness_dominated_and_sized_for_the_k_vertex():
+    """K >= 4 (Detournay's toughness-dominated side); the K-vertex's crack at the end below a
+    fifth of the body's half-width, the initial crack at most 0.1 l(t_end), the tip far below
+    the Rayleigh speed, and the vertex's pressure what K_Ic / sqrt(pi l) gives by hand
+    (4.258 MPa m^0.5 / sqrt(pi 0.1930 m) = 5.469 MPa)."""
+    from pdflow.analysis.fracture_exact import rayleigh_speed
+    scene = load_scene("kgd-toughness")
+    assert fracture.kgd_toughness(scene) == pytest.approx(4.137, abs=0.001)
+    t_end, dx = scene["time"]["t_end"], scene["grid"]["dx"]
+    vertex = fracture.kgd_toughness_exact(scene, t_end, dx)
+    assert vertex["l"] == pytest.approx(0.1930, rel=1e-3)
+    assert vertex["p0"] == pytest.approx(5.4686e6, rel=1e-3)
+    assert vertex["l"] < 0.2 * scene["domain"]["width"]
+    assert fracture.initial_half_length(scene) <= 0.1 * vertex["l"]
+    m = scene["material"]
+    # l ~ t^(2/3): the tip speed at the initial crack's length is the largest of the run
+    start = t_end * (fracture.initial_half_length(scene) / vertex["l"]) ** 1.5
+    speed = 2.0 / 3.0 * fracture.initial_half_length(scene) / start
+    assert speed < 0.1 * rayleigh_speed(m["E"], m["nu"], m["rho"])
+
+
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coarse_run,

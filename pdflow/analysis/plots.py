@@ -10,6 +10,17 @@ PROBE_UNITS = {"u_x": "m", "u_y": "m", "v_x": "m/s", "v_y": "m/s", "dilatation":
                "pressure": "Pa"}
 
 
+def save(fig, path):
+    """Lay out, write (its folder made if missing) and close a figure."""
+    import os
+    folder = os.path.dirname(str(path))
+    if folder:
+        os.makedirs(folder, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_probes(path, times, probes, series, title):
     """One panel per probe field kind, all probes of that kind overlaid against time."""
     kinds = sorted({p["field"] for p in probes})

@@ -22,6 +22,9 @@ flow:
   fluid_bulk_modulus: 2.2e9
   permeability: 1.0e-22
   viscosity: 1.0e-3
+  # a column's break opens it faster than fluid can follow: below this the crack holds vapour
+  # (without the floor the fluid's suction reached -440 MPa at 1 cm)
+  min_pressure: -1.0e5
   boundaries: {left: impermeable, right: impermeable, bottom: impermeable, top: impermeable}
   sources:
     - {at: [0.0, 1.0], rate: 4.0e-3}        # Q0 / 2 in the half model

@@ -71,6 +71,39 @@ def test_storage_matrix_integrates_to_domain_storage():
     assert one.dot(s_one) == pytest.approx(2e-9 * (NX - 1) * (NY - 1) * DX ** 2, rel=1e-13)
 
 
+def test_lumped_storage_is_diagonal_with_the_consistent_row_sums():
+    """Lumping keeps every node's storage (S 1)_a, so the volumes (1^T S p), the cavitation
+    floor's nodal storage and the stable step are those of the consistent matrix."""
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    fields = element_fields()
+    consistent = FlowMatrices(da_p, da_u, DX, *fields)
+    lumped = FlowMatrices(da_p, da_u, DX, *fields, lumped_storage=True)
+    S_c, S_l = dense(consistent.S), dense(lumped.S)
+    assert np.count_nonzero(S_l - np.diag(np.diag(S_l))) == 0
+    assert np.diag(S_l) == pytest.approx(S_c.sum(axis=1), rel=1e-14)
+    assert dense(lumped.H) == pytest.approx(dense(consistent.H), rel=0, abs=0)
+
+
+def test_a_pressurised_node_in_impermeable_rock_leaves_its_neighbours_at_rest_when_lumped():
+    """A content Z put on the middle node of an impermeable body (mobility 1e-30): the
+    lumped storage holds it at that node, p = Z / s_a, and nowhere else; the consistent
+    matrix, solving S p = Z e_a, gives its neighbours pressures of the other sign (the
+    ringing beside a crack in a tight rock)."""
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    middle = (NY // 2) * NX + NX // 2
+    content = np.zeros(NX * NY)
+    content[middle] = 1e-12
+    for lumped in (False, True):
+        S = dense(FlowMatrices(da_p, da_u, DX, 1e-9, 1e-30, 0.0, lumped_storage=lumped).S)
+        p = np.linalg.solve(S, content)
+        neighbours = p[[middle - 1, middle + 1, middle - NX, middle + NX]]
+        if lumped:
+            assert p[middle] == pytest.approx(1e-12 / (1e-9 * DX * DX), rel=1e-12)
+            assert np.abs(np.delete(p, middle)).max() == 0.0
+        else:
+            assert (neighbours < -0.2 * p[middle]).all()
+
+
 @pytest.mark.parametrize("a, b", [(1e-3, 0.0), (2e-4, -5e-4), (1e-3, -1e-3)])
 def test_coupling_of_a_linear_displacement(a, b):
     # div u = a + b everywhere, so Qt u = (a + b) sum over the node's elements of

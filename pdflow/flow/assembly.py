@@ -118,6 +118,7 @@ class FlowMatrices:
     """S, H and Qt = Q^T of Eq. (3.1.1), assembled from per-element coefficients.
 
     storage   s_e         [1/Pa]            S  = sum_e s_e int N_p^T N_p            (3.1.4)
+                                            (``lumped_storage``: its row sums, diagonal)
     mobility  k_e / mu_w  [m^2/(Pa s)]      H  = sum_e (k_e/mu_w) int grad N_p^T grad N_p (3.1.3)
     biot      alpha_e     [-]               Qt = sum_e alpha_e (int (L N_u)^T m N_p)^T (3.1.2)
 
@@ -141,7 +142,7 @@ class FlowMatrices:
     """
 
     def __init__(self, da_p, da_u, dx, storage, mobility, biot, mirror=None,
-                 momentum_biot=None, assembled_coupling=False):
+                 momentum_biot=None, assembled_coupling=False, lumped_storage=False):
         if da_p.getSizes() != da_u.getSizes() or da_p.getRanges() != da_u.getRanges():
             raise ValueError("da_p and da_u need the same sizes and ownership ranges")
         self.da_p, self.da_u, self.dx = da_p, da_u, float(dx)
@@ -156,7 +157,8 @@ class FlowMatrices:
         self._n_owned = self._source.size - len(self._mirror_rows)
         # coefficient name -> (matrix, element matrix, columns are u dofs)
         self._terms = {
-            "storage": (self.S, q1.storage_matrix(self.dx), False),
+            "storage": (self.S, (q1.lumped_storage_matrix if lumped_storage
+                                 else q1.storage_matrix)(self.dx), False),
             "mobility": (self.H, q1.permeability_matrix(self.dx), False),
         }
         self.storage = self._coefficient(storage)

@@ -60,7 +60,8 @@ class FlowProblem:
         self.mirrored = set(mirror)
         self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
                                      properties.mobility, properties.biot, mirror=mirror,
-                                     momentum_biot=properties.biot if fractured else None)
+                                     momentum_biot=properties.biot if fractured else None,
+                                     lumped_storage=flow_scene["storage_matrix"] == "lumped")
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)

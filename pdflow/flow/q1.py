@@ -64,6 +64,15 @@ def storage_matrix(h):
     return _jacobian(h) * m
 
 
+def lumped_storage_matrix(h):
+    """``storage_matrix`` lumped: each node's row sum h^2/4 on the diagonal. The nodal
+    content it gives, s_a p_a, is local: a node whose elements carry no flow keeps the
+    pressure its own content sets, where the consistent matrix's off-diagonal quarter of
+    the row drives its neighbours with alternating sign (an impermeable rock next to a
+    pressurised crack)."""
+    return np.diag(storage_matrix(h).sum(axis=1))
+
+
 def permeability_matrix(h):
     """Integral of (grad N_p)^T grad N_p over the element, Eq. (3.1.3) without k/mu_w
     (isotropic permeability); 4 x 4.

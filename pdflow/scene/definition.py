@@ -142,6 +142,10 @@ FLOW = Section({
                       doc="paper: (alpha-n)(1-alpha)/K_s + n/K_w (Eq. 2.2.2); "
                           "biot: (alpha-n)/K_s + n/K_w; given: storage_value"),
     "storage_value": Number(default=math.nan, unit="1/Pa", low=0.0, low_open=True),
+    "storage_matrix": Choice(("consistent", "lumped"), default="consistent",
+                             doc="consistent: the Galerkin S of Eq. 3.1.4; lumped: its row "
+                                 "sums (the same volumes, a nodal content, no ringing of the "
+                                 "pressure in an impermeable rock beside a crack)"),
     "permeability": Number(unit="m^2", low=0.0, high=1.0, low_open=True,
                            doc="intrinsic permeability k (> 0: the undrained limit is k -> 0)"),
     "viscosity": Number(unit="Pa s", low=0.0, low_open=True, doc="mu_w"),

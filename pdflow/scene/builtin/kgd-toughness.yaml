@@ -25,6 +25,9 @@ flow:
   # a column's break opens it faster than fluid can follow: below this the crack holds vapour
   # (without the floor the fluid's suction reached -440 MPa at 1 cm)
   min_pressure: -1.0e5
+  # a nodal storage: the consistent matrix rang in the tight rock beside the crack, rows of
+  # alternating sign (up to 890 MPa at 1 cm) that held 16 % of the injected volume
+  storage_matrix: lumped
   boundaries: {left: impermeable, right: impermeable, bottom: impermeable, top: impermeable}
   sources:
     - {at: [0.0, 1.0], rate: 4.0e-3}        # Q0 / 2 in the half model

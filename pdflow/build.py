@@ -39,8 +39,8 @@ from pdflow.observers.event_maps import EventMaps
 from pdflow.observers.field_maps import FieldMaps, maps_wanted
 from pdflow.observers.flow_solver import FlowSolver
 from pdflow.observers.fluid_lag import FluidLag
-from pdflow.observers.leak_off import LeakOff
 from pdflow.observers.fluid_volume import FluidVolume
+from pdflow.observers.leak_off import LeakOff
 from pdflow.observers.probes import Probes, probes_title
 from pdflow.observers.tip_bonds import TipBonds
 from pdflow.observers.wave_speed import WaveSpeed

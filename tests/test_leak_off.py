@@ -44,8 +44,8 @@ def test_duhamel_of_a_ramp_sampled_at_midpoints(n):
 @pytest.mark.mpi
 def test_leak_off_record_is_the_same_on_1_and_3_ranks(pdflow, tmp_path):
     """kgd-leakoff at 1 cm for 3 ms: the rock's fluid s_r int p and Carter's sum agree across
-    rank counts, the rock holds what the ledger's storage holds less the crack's film (a
-    small positive remainder), and Carter's sum is positive from the first samples."""
+    rank counts, the rock holds what the ledger's storage holds less the crack's film (within
+    the film's largest compression), and Carter's sum is positive from the first samples."""
     histories = {}
     for ranks in (1, 3):
         out = tmp_path / f"n{ranks}"
@@ -57,8 +57,10 @@ def test_leak_off_record_is_the_same_on_1_and_3_ranks(pdflow, tmp_path):
     for name in ("volume_leaked", "volume_leaked_carter"):
         scale = np.abs(one[name]).max()
         assert np.abs(three[name] - one[name]).max() / scale < 1e-9, name
+    # what the ledger stores beyond the rock's pores is the crack's film, compressed by at
+    # most the inlet's pressure: 0 < film <= V_crack max(p) / K_w
     film = one["volume_stored"][-1] - one["volume_leaked"][-1]
-    assert 0.0 < film < 1e-2 * one["volume_stored"][-1]
+    assert 0.0 < film <= one["volume_crack"][-1] * one["p_inlet"].max() / 2.2e9
     assert (one["volume_leaked_carter"][1:] > 0.0).all()
     leak = read_summary(tmp_path / "n1")["results"]["leak_off"]
     assert leak["leaked"] == pytest.approx(one["volume_leaked"][-1], rel=1e-12)

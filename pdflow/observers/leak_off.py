@@ -8,13 +8,14 @@ a / K_w is not in it). ``volume_leaked_carter`` is what the crack's faces would 
 diffusion normal to them alone, into a half-space of storage s_r and diffusivity
 c = k / (mu s_r): a face whose pressure rises by dp at time tau has lost
 2 dp sqrt(k s_r (t - tau) / (pi mu)) per unit area at t (Carter's sqrt(t) law, Duhamel's sum
-for a pressure that changes: ``fracture_exact.carter_leaked``), each column of the main crack from the update at which the
-crack reached it, both faces. The face pressure of a column is the mean of its nodes either
-side of the line, sampled at each history step and changed at the midpoint between samples.
+for a pressure that changes: ``fracture_exact.carter_leaked``), each column of the main
+crack from the update at which the crack reached it, both faces. The face pressure of a
+column is the mean of its nodes either side of the line, sampled at each history step and
+changed at the midpoint between samples.
 
 Carter's estimate holds where the diffusion length sqrt(c t) is much smaller than the crack
-(results give sqrt(c t_end) / crack length); beyond it the rock around the tip takes fluid
-from two dimensions, which the run has and the estimate lacks.
+(results give sqrt(c t_end) / crack length); beyond it the flow round the tip is
+two-dimensional, which the run has and the estimate lacks (docs/kgd.md).
 """
 
 import math

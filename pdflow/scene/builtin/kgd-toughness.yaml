@@ -23,10 +23,8 @@ flow:
   permeability: 1.0e-22
   viscosity: 1.0e-3
   # a column's break opens it faster than fluid can follow: below this the crack holds vapour
-  # (without the floor the fluid's suction reached -440 MPa at 1 cm)
   min_pressure: -1.0e5
-  # a nodal storage: the consistent matrix rang in the tight rock beside the crack, rows of
-  # alternating sign (up to 890 MPa at 1 cm) that held 16 % of the injected volume
+  # a nodal storage: the consistent one rings in the tight rock beside the crack (docs/kgd.md)
   storage_matrix: lumped
   boundaries: {left: impermeable, right: impermeable, bottom: impermeable, top: impermeable}
   sources:

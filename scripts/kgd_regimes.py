@@ -98,7 +98,7 @@ def measure(run, scene, scale):
            "wall_time": run.summary()["wall_time"],
            "crack_to_injected": float(h["volume_crack"][-1] / h["volume_injected"][-1])}
     half = t >= 0.5 * t[-1]
-    for label, column, key, _ in QUANTITIES:
+    for _, column, key, _ in QUANTITIES:
         row[f"{key}_error"] = float(h[column][-1] / exact[key][-1] - 1.0)
         row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])

@@ -250,6 +250,10 @@ class CrackTracker:
         """The damage front at every update [m]."""
         return np.array(self._fronts)
 
+    def length(self):
+        """The crack length at the last update [m]."""
+        return self._lengths[-1]
+
     def lengths(self):
         """(times, crack lengths) of all updates, as float arrays [s], [m]."""
         return np.array(self._times), np.array(self._lengths)

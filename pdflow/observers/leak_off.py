@@ -61,7 +61,7 @@ class LeakOff(Observer):
 
     def sample(self, snapshot):
         t = snapshot.t
-        n_faced = int(round(self.crack.tracker.lengths()[1][-1] / self.grid.dx))
+        n_faced = int(round(self.crack.tracker.length() / self.grid.dx))
         target = np.zeros_like(self.face)
         target[:n_faced] = self.face_pressure()[:n_faced]
         jump = float((target - self.face).sum())

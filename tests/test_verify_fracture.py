@@ -93,6 +93,24 @@ def test_kgd_toughness_scene_is_toughness_dominated_and_sized_for_the_k_vertex()
     assert speed < 0.1 * rayleigh_speed(m["E"], m["nu"], m["rho"])
 
 
+def test_kgd_transition_scene_lies_between_the_vertices():
+    """K = 2 (between Detournay's bounds 1 and 4), l(t_end) = gamma L with gamma(2) = 0.52397
+    and L = (E' Q0^3 t^4 / mu')^(1/6) = (1.0667e10 6.4e-8 5.0625e-8 / 0.012)^(1/6) = 0.37719 m,
+    below a fifth of the body's half-width, the initial crack at most 0.1 l; each vertex misses
+    l, w(0) and p(0) by 10 % or more, so the scene tells the solution from either."""
+    scene = load_scene("kgd-transition")
+    assert fracture.kgd_toughness(scene) == pytest.approx(2.0, abs=1e-3)
+    t_end, dx = scene["time"]["t_end"], scene["grid"]["dx"]
+    solution = fracture.kgd_transition_exact(scene, t_end, dx)
+    assert solution["l"] == pytest.approx(0.52397 * 0.37719, rel=1e-4)
+    assert solution["l"] < 0.2 * scene["domain"]["width"]
+    assert fracture.initial_half_length(scene) <= 0.1 * solution["l"]
+    for vertex in (fracture.kgd_exact, fracture.kgd_toughness_exact):
+        other = vertex(scene, t_end, dx)
+        for key in ("l", "w0", "p0"):
+            assert abs(other[key] / solution[key] - 1.0) > 0.1, (vertex.__name__, key)
+
+
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coarse_run,

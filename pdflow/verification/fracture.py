@@ -18,7 +18,9 @@ run's wall time (and m_r). What each compares:
   pressure (the p_inlet probe) against the zero-toughness similarity solution, and the
   crack's volume against the injected one;
 - kgd-toughness: the same quantities against the K-vertex (zero viscosity: the critical
-  Griffith crack that holds the injected volume, whose pressure is uniform).
+  Griffith crack that holds the injected volume, whose pressure is uniform);
+- kgd-transition: the same against the similarity solution with both toughness and viscosity
+  (``fracture_exact.kgd_mk``).
 """
 
 import numpy as np
@@ -171,9 +173,24 @@ def kgd_toughness_exact(scene, t, dx):
     return solution
 
 
+def kgd_transition_exact(scene, t, dx):
+    """The similarity solution with toughness and viscosity at t: l, the opening and net
+    pressure at x = dx/2, the open length."""
+    E_prime, mu, Q0 = plane_strain_modulus(scene), scene["flow"]["viscosity"], kgd_rate(scene)
+    K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
+    solution = exact.kgd_mk(E_prime, mu, Q0, K_Ic, t)
+    solution["w0"] = float(exact.kgd_mk_opening(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
+    solution["p0"] = float(exact.kgd_mk_net_pressure(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
+    solution["l_open"] = open_length(solution["l"], solution["w0"],
+                                     lambda x: exact.kgd_mk_opening(x, E_prime, mu, Q0, K_Ic, t))
+    return solution
+
+
 #: the exact solution of each KGD scene: (the similarity solution it is compared with, at t)
 KGD_VERTICES = {"kgd": ("zero-toughness similarity (M-vertex)", kgd_exact),
-                "kgd-toughness": ("zero-viscosity K-vertex", kgd_toughness_exact)}
+                "kgd-toughness": ("zero-viscosity K-vertex", kgd_toughness_exact),
+                "kgd-transition": ("similarity solution with toughness and viscosity (MK)",
+                                   kgd_transition_exact)}
 
 
 def kgd_vertex(scene):

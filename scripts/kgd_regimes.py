@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """A KGD scene against its vertex solution as histories: half-length by broken bonds and by
 open length, inlet opening w(0) and inlet net pressure p(0) over time on log-log axes with the
-exact curve (kgd: the zero-toughness M-vertex; kgd-toughness: the zero-viscosity K-vertex), on
+exact curve (kgd: the zero-toughness M-vertex; kgd-toughness, kgd-transition: the similarity
+solution at the scene's toughness number, fracture_exact.kgd_mk), on
 a series of grids and horizons (dx:m_r) and body sizes (the domain scaled about the crack's
-mouth), with the errors at the end and the slope of each history over the run's second half.
+mouth), with the errors at the end and the slope of each history over the run's second half,
+and the effective toughness: the K whose similarity solution is as long as the run.
 
     python scripts/kgd_regimes.py kgd-toughness [-o pdflow-out/kgd-regimes] [--ranks 2]
         [--cases 0.01:2 0.005:2 0.01:3] [--scales 1 1.5] [--data CSV] [--figure PNG]
@@ -21,6 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from pdflow.analysis import fracture_exact as exact  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification import fracture  # noqa: E402
 from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
@@ -92,6 +95,21 @@ def slope(t, values):
     return float(np.polyfit(np.log(t[half]), np.log(v), 1)[0])
 
 
+def effective_toughness(scene, mean_length_error):
+    """K_eff / K: the toughness number whose similarity solution is as long as the run's mean
+    broken-bond length over its second half (l ~ gamma(K)); NaN where the scene's K is below
+    the MK solution's range or the run is longer than K = 0.5 allows."""
+    from scipy.optimize import brentq
+    K = fracture.kgd_toughness(scene)
+    if K < 0.5:
+        return float("nan")
+    target = exact.kgd_mk_similarity(K)["gamma"] * (1.0 + mean_length_error)
+    gap = lambda k: exact.kgd_mk_similarity(k)["gamma"] - target  # noqa: E731
+    if gap(0.5) < 0.0:
+        return float("nan")
+    return float(brentq(gap, 0.5, 100.0, xtol=1e-4) / K)
+
+
 def measure(run, scene, scale):
     t, h, exact = histories(run, scene)
     row = {"dx": scene["grid"]["dx"], "m_r": scene["grid"]["m_r"], "scale": scale,
@@ -102,6 +120,7 @@ def measure(run, scene, scale):
         row[f"{key}_error"] = float(h[column][-1] / exact[key][-1] - 1.0)
         row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])
+    row["toughness_factor"] = effective_toughness(scene, row["l_mean_error"])
     return row, (t, h, exact)
 
 
@@ -109,17 +128,19 @@ def table(name, rows):
     vertex, _ = fracture.kgd_vertex(load_scene(name))
     heads = ["dx [m]", "m_r", "body"] + [f"{label}: end / mean error, slope"
                                          for label, _, _, _ in QUANTITIES] + \
-        ["crack/injected", "wall [s]"]
+        ["crack/injected", "K_eff / K", "wall [s]"]
     lines = [f"{name} against the {vertex}: the error at the end time, the mean of "
              "run / exact - 1 over the run's second half, and the slope of the history "
-             "there (exact: 2/3, 2/3, 1/3, -1/3)", "",
+             "there (exact: 2/3, 2/3, 1/3, -1/3); K_eff / K: the toughness number whose "
+             "solution is as long as the run's mean length, over the scene's", "",
              "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for r in rows:
         cells = [f"{r['dx']:.4g}", f"{r['m_r']:g}", f"x{r['scale']:g}"] + \
             [f"{100 * r[key + '_error']:+.1f} / {100 * r[key + '_mean_error']:+.1f} %, "
              f"{r[key + '_slope']:.3f}"
              for _, _, key, _ in QUANTITIES] + \
-            [f"{r['crack_to_injected']:.4f}", f"{r['wall_time']:.0f}"]
+            [f"{r['crack_to_injected']:.4f}", f"{r['toughness_factor']:.3f}",
+             f"{r['wall_time']:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

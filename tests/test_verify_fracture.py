@@ -91,6 +91,10 @@ def test_kgd_toughness_scene_is_toughness_dominated_and_sized_for_the_k_vertex()
     start = t_end * (fracture.initial_half_length(scene) / vertex["l"]) ** 1.5
     speed = 2.0 / 3.0 * fracture.initial_half_length(scene) / start
     assert speed < 0.1 * rayleigh_speed(m["E"], m["nu"], m["rho"])
+    # the scene's reference is the solution at its K, from which the vertex is this far
+    exact = fracture.kgd_mk_exact(scene, t_end, dx)
+    assert vertex["l"] / exact["l"] - 1.0 == pytest.approx(0.0096, abs=5e-4)
+    assert vertex["p"] / exact["p0"] - 1.0 == pytest.approx(-0.0307, abs=5e-4)
 
 
 def test_kgd_transition_scene_lies_between_the_vertices():
@@ -101,7 +105,7 @@ def test_kgd_transition_scene_lies_between_the_vertices():
     scene = load_scene("kgd-transition")
     assert fracture.kgd_toughness(scene) == pytest.approx(2.0, abs=1e-3)
     t_end, dx = scene["time"]["t_end"], scene["grid"]["dx"]
-    solution = fracture.kgd_transition_exact(scene, t_end, dx)
+    solution = fracture.kgd_mk_exact(scene, t_end, dx)
     assert solution["l"] == pytest.approx(0.52397 * 0.37719, rel=1e-4)
     assert solution["l"] < 0.2 * scene["domain"]["width"]
     assert fracture.initial_half_length(scene) <= 0.1 * solution["l"]

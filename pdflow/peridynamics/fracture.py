@@ -8,6 +8,7 @@ the same stretch bit for bit (osb.break_bonds). Flags never travel in a halo exc
 a decomposition into other ranks holds the same flags for the same points.
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from scipy import integrate
 from pdflow.peridynamics import osb
 
 
+@functools.lru_cache(maxsize=8)  # a nested quadrature (0.3 s) that a build asks for more than once
 def released_energy_factors(horizon):
     """beta = int_0^delta varpi_l^2 dz and beta' = int_0^delta varpi_l dz (Eq. 2.22) for
     w = 1 in 2D, by quadrature of their definitions (Eqs. 2.17, 2.18).

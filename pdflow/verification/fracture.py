@@ -17,10 +17,10 @@ run's wall time (and m_r). What each compares:
   length (opened by a tenth of w(0) or more), the inlet opening (x = dx/2) and the inlet net
   pressure (the p_inlet probe) against the zero-toughness similarity solution, and the
   crack's volume against the injected one;
-- kgd-toughness: the same quantities against the K-vertex (zero viscosity: the critical
-  Griffith crack that holds the injected volume, whose pressure is uniform);
-- kgd-transition: the same against the similarity solution with both toughness and viscosity
-  (``fracture_exact.kgd_mk``).
+- kgd-toughness, kgd-transition: the same quantities against the similarity solution with
+  the scene's toughness and viscosity (``fracture_exact.kgd_mk``); kgd-toughness's K = 4.1
+  is near the K-vertex (zero viscosity: the critical Griffith crack that holds the injected
+  volume, ``kgd_toughness_exact``), which is 1.0 % long in l and 3.1 % low in p(0) there.
 """
 
 import numpy as np
@@ -173,9 +173,9 @@ def kgd_toughness_exact(scene, t, dx):
     return solution
 
 
-def kgd_transition_exact(scene, t, dx):
-    """The similarity solution with toughness and viscosity at t: l, the opening and net
-    pressure at x = dx/2, the open length."""
+def kgd_mk_exact(scene, t, dx):
+    """The similarity solution with the scene's toughness and viscosity at t: l, the opening
+    and net pressure at x = dx/2, the open length."""
     E_prime, mu, Q0 = plane_strain_modulus(scene), scene["flow"]["viscosity"], kgd_rate(scene)
     K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
     solution = exact.kgd_mk(E_prime, mu, Q0, K_Ic, t)
@@ -188,9 +188,8 @@ def kgd_transition_exact(scene, t, dx):
 
 #: the exact solution of each KGD scene: (the similarity solution it is compared with, at t)
 KGD_VERTICES = {"kgd": ("zero-toughness similarity (M-vertex)", kgd_exact),
-                "kgd-toughness": ("zero-viscosity K-vertex", kgd_toughness_exact),
-                "kgd-transition": ("similarity solution with toughness and viscosity (MK)",
-                                   kgd_transition_exact)}
+                "kgd-toughness": ("similarity solution at its K = 4.1 (MK)", kgd_mk_exact),
+                "kgd-transition": ("similarity solution at its K = 2 (MK)", kgd_mk_exact)}
 
 
 def kgd_vertex(scene):

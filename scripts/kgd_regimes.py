@@ -2,7 +2,7 @@
 """A KGD scene against its vertex solution as histories: half-length by broken bonds and by
 open length, inlet opening w(0) and inlet net pressure p(0) over time on log-log axes with the
 exact curve (kgd: the zero-toughness M-vertex; kgd-toughness, kgd-transition: the similarity
-solution at the scene's toughness number, fracture_exact.kgd_mk), on
+solution at the scene's toughness number, kgd_mk.kgd_mk), on
 a series of grids and horizons (dx:m_r) and body sizes (the domain scaled about the crack's
 mouth), with the errors at the end and the slope of each history over the run's second half,
 and the effective toughness: the K whose similarity solution is as long as the run.
@@ -23,7 +23,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pdflow.analysis import fracture_exact as exact  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification import fracture  # noqa: E402
 from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
@@ -95,21 +94,6 @@ def slope(t, values):
     return float(np.polyfit(np.log(t[half]), np.log(v), 1)[0])
 
 
-def effective_toughness(scene, mean_length_error):
-    """K_eff / K: the toughness number whose similarity solution is as long as the run's mean
-    broken-bond length over its second half (l ~ gamma(K)); NaN where the scene's K is below
-    the MK solution's range or the run is longer than K = 0.5 allows."""
-    from scipy.optimize import brentq
-    K = fracture.kgd_toughness(scene)
-    if K < 0.5:
-        return float("nan")
-    target = exact.kgd_mk_similarity(K)["gamma"] * (1.0 + mean_length_error)
-    gap = lambda k: exact.kgd_mk_similarity(k)["gamma"] - target  # noqa: E731
-    if gap(0.5) < 0.0:
-        return float("nan")
-    return float(brentq(gap, 0.5, 100.0, xtol=1e-4) / K)
-
-
 def measure(run, scene, scale):
     t, h, exact = histories(run, scene)
     row = {"dx": scene["grid"]["dx"], "m_r": scene["grid"]["m_r"], "scale": scale,
@@ -120,7 +104,7 @@ def measure(run, scene, scale):
         row[f"{key}_error"] = float(h[column][-1] / exact[key][-1] - 1.0)
         row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])
-    row["toughness_factor"] = effective_toughness(scene, row["l_mean_error"])
+    row["toughness_factor"] = fracture.kgd_effective_toughness(scene, 1.0 + row["l_mean_error"])
     return row, (t, h, exact)
 
 

@@ -9,6 +9,7 @@ import pytest
 from scipy import integrate
 
 from pdflow.analysis import fracture_exact as fe
+from pdflow.analysis import kgd_mk as mk
 
 E, NU = 10e9, 0.25
 E_PRIME = E / (1.0 - NU**2)  # 1.0667e10 Pa
@@ -217,7 +218,7 @@ def test_mk_opening_of_a_polynomial_pressure_is_sneddons_and_the_power_opening()
     w = (1 - xi^2)^(3/2) (a multiple of T_2, by power_opening_pressure) opens exactly it, with
     no sqrt at the tip."""
     xi = np.array([0.0, 0.3, 0.75, 0.99])
-    W, T, tip = fe._mk_basis(3, xi)
+    W, T, tip = mk._basis(3, xi)
     assert W[0] == pytest.approx(4.0 * np.sqrt(1.0 - xi * xi), rel=1e-13)
     sneddon_tail = 4.0 * (np.pi / 4 - 0.5 * (xi * np.sqrt(1 - xi * xi) + np.arcsin(xi)))
     assert T[0] == pytest.approx(sneddon_tail, rel=1e-12)
@@ -233,32 +234,32 @@ def test_mk_log_and_kink_openings_carry_their_pressure(row, pressure):
     """(E1) applied by quadrature to the openings of ln(1 - xi^2) and |xi| (rows after the
     two polynomials) gives those pressures back; their tails are the integrals of W."""
     def W(s):
-        return fe._mk_basis(2, [abs(s)])[0][row, 0] if abs(s) < 1.0 else 0.0
+        return mk._basis(2, [abs(s)])[0][row, 0] if abs(s) < 1.0 else 0.0
 
     for xi in (0.3, 0.7):
         assert elastic_pressure(W, xi) == pytest.approx(pressure(xi), rel=1e-5)
         tail, _ = integrate.quad(W, xi, 1.0, epsabs=0.0, epsrel=1e-11, limit=200)
-        assert fe._mk_basis(2, [xi])[1][row, 0] == pytest.approx(tail, rel=1e-9)
+        assert mk._basis(2, [xi])[1][row, 0] == pytest.approx(tail, rel=1e-9)
 
 
 @pytest.fixture(scope="module")
-def mk():
+def mk_case():
     K_Ic = 2.0 * (E_PRIME**3 * 12.0 * MU * Q0) ** 0.25 / (4.0 * np.sqrt(2.0 / np.pi))  # K = 2
-    return K_Ic, fe.kgd_mk(E_PRIME, MU, Q0, K_Ic, T)
+    return K_Ic, mk.kgd_mk(E_PRIME, MU, Q0, K_Ic, T)
 
 
-def test_mk_solution_holds_the_injected_volume_and_satisfies_lubrication(mk):
+def test_mk_solution_holds_the_injected_volume_and_satisfies_lubrication(mk_case):
     """int w dx = Q0 t; the inlet flux is Q0/2; dw/dt + dq/dx = 0 inside (finite differences)."""
-    K_Ic, solution = mk
+    K_Ic, solution = mk_case
     assert solution["K"] == pytest.approx(2.0, rel=1e-12)
     l, mu_prime = solution["l"], 12.0 * MU
 
     def opening(x, t=T):
-        return fe.kgd_mk_opening(x, E_PRIME, MU, Q0, K_Ic, t)
+        return mk.kgd_mk_opening(x, E_PRIME, MU, Q0, K_Ic, t)
 
     def flux(x, t=T, h=1e-5 * l):
-        dp = (fe.kgd_mk_net_pressure(x + h, E_PRIME, MU, Q0, K_Ic, t)
-              - fe.kgd_mk_net_pressure(x - h, E_PRIME, MU, Q0, K_Ic, t)) / (2.0 * h)
+        dp = (mk.kgd_mk_net_pressure(x + h, E_PRIME, MU, Q0, K_Ic, t)
+              - mk.kgd_mk_net_pressure(x - h, E_PRIME, MU, Q0, K_Ic, t)) / (2.0 * h)
         return -opening(x, t) ** 3 * dp / mu_prime
 
     area, _ = integrate.quad(opening, -l, l, points=[0.0], limit=200, epsrel=1e-11)
@@ -272,12 +273,12 @@ def test_mk_solution_holds_the_injected_volume_and_satisfies_lubrication(mk):
         assert dw_dt + dq_dx == pytest.approx(0.0, abs=1e-2 * abs(dw_dt))
 
 
-def test_mk_tip_is_lefm_at_the_rocks_toughness(mk):
+def test_mk_tip_is_lefm_at_the_rocks_toughness(mk_case):
     """w -> (K' / E') sqrt(l - x), K' = 4 sqrt(2/pi) K_Ic: the crack propagates critically."""
-    K_Ic, solution = mk
+    K_Ic, solution = mk_case
     l, K_prime = solution["l"], 4.0 * np.sqrt(2.0 / np.pi) * K_Ic
     for gap in (1e-8 * l, 1e-6 * l):
-        w = fe.kgd_mk_opening(l - gap, E_PRIME, MU, Q0, K_Ic, T)
+        w = mk.kgd_mk_opening(l - gap, E_PRIME, MU, Q0, K_Ic, T)
         assert w == pytest.approx(K_prime / E_PRIME * np.sqrt(gap), rel=1e-3)
 
 
@@ -285,19 +286,19 @@ def test_mk_runs_from_the_m_vertex_to_the_k_vertex():
     """gamma falls with K from near the M-vertex (K = 0.5: within 1 %) to the K-vertex,
     gamma_k = (2 sqrt 2 / (pi K))^(2/3), which it meets as 1 - K^-4 (Detournay's M_k = K^-4):
     the excess at K = 5 and 10 has slope -4 in K; at K = 30 w(0) and p(0) are the K-vertex's."""
-    gammas = [fe.kgd_mk_similarity(K)["gamma"] for K in (0.5, 1.0, 2.0, 4.0)]
+    gammas = [mk.kgd_mk_similarity(K)["gamma"] for K in (0.5, 1.0, 2.0, 4.0)]
     assert gammas[0] == pytest.approx(fe.GAMMA_M0, rel=1e-2)
     assert np.all(np.diff(gammas) < 0.0)
     excess = []
     for K in (5.0, 10.0):
         gamma_k = (2.0 * np.sqrt(2.0) / (np.pi * K)) ** (2.0 / 3.0)
-        excess.append(1.0 - fe.kgd_mk_similarity(K)["gamma"] / gamma_k)
+        excess.append(1.0 - mk.kgd_mk_similarity(K)["gamma"] / gamma_k)
     assert excess[1] < 5e-4
     assert np.log(excess[1] / excess[0]) / np.log(2.0) == pytest.approx(-4.0, abs=0.3)
     K = 30.0
     gamma_k = (2.0 * np.sqrt(2.0) / (np.pi * K)) ** (2.0 / 3.0)
     pi_k = K / (4.0 * np.sqrt(2.0 / np.pi)) / np.sqrt(np.pi * gamma_k)
-    far = fe.kgd_mk_similarity(K)
+    far = mk.kgd_mk_similarity(K)
     assert far["pi_inlet"] == pytest.approx(pi_k, rel=1e-4)
     assert far["omega_inlet"] == pytest.approx(4.0 * pi_k * gamma_k, rel=1e-4)
 
@@ -305,13 +306,13 @@ def test_mk_runs_from_the_m_vertex_to_the_k_vertex():
 def test_mk_constants_converge_with_the_number_of_terms():
     """At K = 2: 16 and 32 terms agree to 1e-5 in gamma, w(0), p(0); the toughness is met to
     1e-9 and the lubrication residual is below 5e-3 (a log's algebraic tail at the tip)."""
-    coarse, fine = fe.kgd_mk_similarity(2.0, 16), fe.kgd_mk_similarity(2.0, 32)
+    coarse, fine = mk.kgd_mk_similarity(2.0, 16), mk.kgd_mk_similarity(2.0, 32)
     for key in ("gamma", "omega_inlet", "pi_inlet"):
         assert coarse[key] == pytest.approx(fine[key], rel=1e-5), key
     assert fine["toughness_error"] < 1e-9
     assert fine["residual"] < 5e-3
     with pytest.raises(ValueError, match="K >= 0.5"):
-        fe.kgd_mk_similarity(0.3)
+        mk.kgd_mk_similarity(0.3)
 
 
 # ---------------------------------------------------------------- waves

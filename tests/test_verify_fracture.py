@@ -115,6 +115,19 @@ def test_kgd_transition_scene_lies_between_the_vertices():
             assert abs(other[key] / solution[key] - 1.0) > 0.1, (vertex.__name__, key)
 
 
+def test_effective_toughness_inverts_the_similarity_length():
+    """kgd-transition (K = 2): its own length gives 1; the length of the K = 3 solution,
+    gamma(3) / gamma(2) = 0.43427 / 0.52397, gives 1.5; kgd's K = 0.17 has no MK solution."""
+    from pdflow.analysis.kgd_mk import kgd_mk_similarity
+    scene = load_scene("kgd-transition")
+    K = fracture.kgd_toughness(scene)
+    assert fracture.kgd_effective_toughness(scene, 1.0) == pytest.approx(1.0, abs=1e-4)
+    ratio = kgd_mk_similarity(1.5 * K)["gamma"] / kgd_mk_similarity(K)["gamma"]
+    assert ratio == pytest.approx(0.43427 / 0.52397, rel=1e-4)
+    assert fracture.kgd_effective_toughness(scene, ratio) == pytest.approx(1.5, abs=1e-4)
+    assert np.isnan(fracture.kgd_effective_toughness(load_scene("kgd"), 0.8))
+
+
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coarse_run,

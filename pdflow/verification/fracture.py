@@ -18,7 +18,7 @@ run's wall time (and m_r). What each compares:
   pressure (the p_inlet probe) against the zero-toughness similarity solution, and the
   crack's volume against the injected one;
 - kgd-toughness, kgd-transition: the same quantities against the similarity solution with
-  the scene's toughness and viscosity (``fracture_exact.kgd_mk``); kgd-toughness's K = 4.1
+  the scene's toughness and viscosity (``kgd_mk.kgd_mk``); kgd-toughness's K = 4.1
   is near the K-vertex (zero viscosity: the critical Griffith crack that holds the injected
   volume, ``kgd_toughness_exact``), which is 1.0 % long in l and 3.1 % low in p(0) there.
 """
@@ -26,6 +26,7 @@ run's wall time (and m_r). What each compares:
 import numpy as np
 
 from pdflow.analysis import fracture_exact as exact
+from pdflow.analysis import kgd_mk as mk
 from pdflow.loads import ramp_factor
 
 # the history's quantities of the KGD comparison, and their exact counterparts
@@ -178,11 +179,11 @@ def kgd_mk_exact(scene, t, dx):
     and net pressure at x = dx/2, the open length."""
     E_prime, mu, Q0 = plane_strain_modulus(scene), scene["flow"]["viscosity"], kgd_rate(scene)
     K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
-    solution = exact.kgd_mk(E_prime, mu, Q0, K_Ic, t)
-    solution["w0"] = float(exact.kgd_mk_opening(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
-    solution["p0"] = float(exact.kgd_mk_net_pressure(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
+    solution = mk.kgd_mk(E_prime, mu, Q0, K_Ic, t)
+    solution["w0"] = float(mk.kgd_mk_opening(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
+    solution["p0"] = float(mk.kgd_mk_net_pressure(0.5 * dx, E_prime, mu, Q0, K_Ic, t))
     solution["l_open"] = open_length(solution["l"], solution["w0"],
-                                     lambda x: exact.kgd_mk_opening(x, E_prime, mu, Q0, K_Ic, t))
+                                     lambda x: mk.kgd_mk_opening(x, E_prime, mu, Q0, K_Ic, t))
     return solution
 
 
@@ -222,6 +223,21 @@ def kgd_toughness(scene):
     K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
     return exact.kgd_toughness_number(K_Ic, E_prime, scene["flow"]["viscosity"],
                                       kgd_rate(scene))
+
+
+def kgd_effective_toughness(scene, length_ratio):
+    """K_eff / K: the toughness number whose similarity solution is ``length_ratio`` times as
+    long as the scene's (l = gamma(K) L, L fixed by the rate, the fluid and E'); NaN where the
+    scene's K is below the MK solution's range (0.5) or the length needs K_eff < 0.5."""
+    from scipy.optimize import brentq
+    K = kgd_toughness(scene)
+    if K < 0.5:
+        return float("nan")
+    target = mk.kgd_mk_similarity(K)["gamma"] * length_ratio
+    gap = lambda k: mk.kgd_mk_similarity(k)["gamma"] - target  # noqa: E731
+    if gap(0.5) < 0.0:
+        return float("nan")
+    return float(brentq(gap, 0.5, 100.0, xtol=1e-5) / K)
 
 
 def fracture_energy(h, initial_length):

@@ -29,6 +29,7 @@ from pdflow.analysis.fracture_exact import GAMMA_M0, kgd_scales, kgd_toughness_n
 # gives the c, and gamma from (K2). K -> infinity is the K-vertex, K -> 0 the M-vertex (tests).
 
 KGD_MK_TERMS = 24
+# (K4) is a constraint among (K1)'s rows: this weight holds it to 1e-9 where (K1) holds to 1e-3
 TIP_WEIGHT = 1.0e3
 
 
@@ -78,8 +79,8 @@ def kgd_mk_similarity(K, n_terms=KGD_MK_TERMS):
     """The self-similar KGD fracture of toughness number K (0.5 <= K: below it the tip's layer
     is thinner than the expansion resolves; use the M-vertex). Returns the pressure
     coefficients (c_0 ... c_{n-1}, c_L, c_S), gamma, omega_inlet = gamma W(0), pi_inlet = P(0),
-    the tip coefficient a and the largest residual of (K1) and (K4). docs/kgd.md tabulates the
-    convergence in n_terms."""
+    the tip coefficient a, the largest residual of (K1) and the error of (K4) in K. docs/kgd.md
+    tabulates the convergence in n_terms."""
     if not K >= 0.5:
         raise ValueError(f"toughness number K = {K}: the MK expansion needs K >= 0.5")
     m = 4 * n_terms + 40

@@ -94,6 +94,28 @@ def slope(t, values):
     return float(np.polyfit(np.log(t[half]), np.log(v), 1)[0])
 
 
+def opening_profile(run, scene):
+    """(t, x, w) of the crack's opening along the column centres at the last output time:
+    the jump of u_y across the crack line between the rows beside it."""
+    import h5py
+    from pdflow.io.fields import read_field
+    with h5py.File(run.out / "fields.h5", "r") as f:
+        times = f["times"][()]
+    u = read_field(run.out / "fields.h5", "displacement", len(times) - 1)
+    dx = scene["grid"]["dx"]
+    below = int(np.floor(scene["fracture"]["crack_path"]["y"] / dx - 0.5))
+    w = np.maximum(u[below + 1, :, 1] - u[below, :, 1], 0.0)
+    return float(times[-1]), (np.arange(w.size) + 0.5) * dx, w
+
+
+def profile_error(scene, t, x, w):
+    """Relative L2 difference of the opening from the exact one over the exact crack."""
+    exact_w = np.asarray(fracture.kgd_exact_opening(scene, x, t), dtype=float)
+    inside = exact_w > 0.0
+    return float(np.sqrt(np.sum((w[inside] - exact_w[inside]) ** 2)
+                         / np.sum(exact_w[inside] ** 2)))
+
+
 def measure(run, scene, scale):
     t, h, exact = histories(run, scene)
     row = {"dx": scene["grid"]["dx"], "m_r": scene["grid"]["m_r"], "scale": scale,
@@ -105,25 +127,29 @@ def measure(run, scene, scale):
         row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])
     row["toughness_factor"] = fracture.kgd_effective_toughness(scene, 1.0 + row["l_mean_error"])
-    return row, (t, h, exact)
+    profile = opening_profile(run, scene)
+    row["profile_error"] = profile_error(scene, *profile)
+    return row, (t, h, exact, profile)
 
 
 def table(name, rows):
     vertex, _ = fracture.kgd_vertex(load_scene(name))
     heads = ["dx [m]", "m_r", "body"] + [f"{label}: end / mean error, slope"
                                          for label, _, _, _ in QUANTITIES] + \
-        ["crack/injected", "K_eff / K", "wall [s]"]
+        ["w(x) L2 error", "crack/injected", "K_eff / K", "wall [s]"]
     lines = [f"{name} against the {vertex}: the error at the end time, the mean of "
              "run / exact - 1 over the run's second half, and the slope of the history "
              "there (exact: 2/3, 2/3, 1/3, -1/3); K_eff / K: the toughness number whose "
-             "solution is as long as the run's mean length, over the scene's", "",
+             "solution is as long as the run's mean length, over the scene's; w(x): the "
+             "opening at the last output time against the exact one, relative L2", "",
              "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for r in rows:
         cells = [f"{r['dx']:.4g}", f"{r['m_r']:g}", f"x{r['scale']:g}"] + \
             [f"{100 * r[key + '_error']:+.1f} / {100 * r[key + '_mean_error']:+.1f} %, "
              f"{r[key + '_slope']:.3f}"
              for _, _, key, _ in QUANTITIES] + \
-            [f"{r['crack_to_injected']:.4f}", f"{r['toughness_factor']:.3f}",
+            [f"{100 * r['profile_error']:.1f} %", f"{r['crack_to_injected']:.4f}",
+             f"{r['toughness_factor']:.3f}",
              f"{r['wall_time']:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -143,15 +169,26 @@ def draw(path, name, series):
     from pdflow.analysis import plots
     plt = plots.plt
     vertex, _ = fracture.kgd_vertex(load_scene(name))
-    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
-    for (row, (t, h, exact)) in series:
+    fig, axes = plt.subplots(1, 5, figsize=(20, 3.8))
+    for (row, (t, h, exact, (t_w, x, w))) in series:
         label = f"dx = {1e3 * row['dx']:g} mm, m_r = {row['m_r']:g}" + \
             (f", body x{row['scale']:g}" if row["scale"] != 1.0 else "")
         for ax, (_, column, key, _) in zip(axes, QUANTITIES):
             positive = h[column] > 0.0
             ax.loglog(t[positive], h[column][positive], lw=1,
                       label=f"{label} (slope {row[key + '_slope']:.2f})")
-    t, _, exact = series[-1][1]
+        axes[4].plot(x, w, marker=".", lw=1,
+                     label=f"{label} (L2 {100 * row['profile_error']:.0f} %)")
+    t, _, exact, (t_w, x, _) = series[-1][1]
+    fine = np.linspace(0.0, 1.3 * float(np.max(exact["l"])), 400)
+    axes[4].plot(fine, fracture.kgd_exact_opening(load_scene(name), fine, t_w), "k--", lw=1,
+                 label=vertex)
+    axes[4].set_xlim(0.0, fine[-1])
+    axes[4].set_title(f"opening at t = {1e3 * t_w:.3g} ms")
+    axes[4].set_xlabel("x [m]")
+    axes[4].set_ylabel("w [m]")
+    axes[4].grid(alpha=0.3)
+    axes[4].legend(fontsize="xx-small")
     for ax, (label, _, key, power) in zip(axes, QUANTITIES):
         ax.loglog(t, np.abs(exact[key]), "k--", lw=1, label=f"{vertex} (slope {power:.2f})")
         ax.set_title(label)

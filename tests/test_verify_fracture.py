@@ -128,6 +128,18 @@ def test_effective_toughness_inverts_the_similarity_length():
     assert np.isnan(fracture.kgd_effective_toughness(load_scene("kgd"), 0.8))
 
 
+def test_each_kgd_scene_opens_as_its_reference():
+    """The opening profile of the reference: the M-vertex's for kgd, the MK solution's for the
+    tough scenes, w(0) theirs and zero beyond the tip."""
+    for name in ("kgd", "kgd-transition", "kgd-toughness"):
+        scene = load_scene(name)
+        t = scene["time"]["t_end"]
+        solution = fracture.kgd_vertex(scene)[1](scene, t, 0.0)
+        w = fracture.kgd_exact_opening(scene, np.array([0.0, 1.01 * solution["l"]]), t)
+        assert w[0] == pytest.approx(solution["w0"], rel=1e-12), name
+        assert w[1] == 0.0, name
+
+
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_the_tension_crack_is_trapped_by_its_next_column_not_by_the_measure(coarse_run,

@@ -193,6 +193,15 @@ KGD_VERTICES = {"kgd": ("zero-toughness similarity (M-vertex)", kgd_exact),
                 "kgd-transition": ("similarity solution at its K = 2 (MK)", kgd_mk_exact)}
 
 
+def kgd_exact_opening(scene, x, t):
+    """The opening w(x, t) of a KGD scene's reference solution (zero beyond its tip)."""
+    E_prime, mu, Q0 = plane_strain_modulus(scene), scene["flow"]["viscosity"], kgd_rate(scene)
+    if kgd_vertex(scene)[1] is kgd_exact:
+        return exact.kgd_opening(x, E_prime, mu, Q0, t)
+    K_Ic = exact.toughness(scene["fracture"]["G_c"], E_prime)
+    return mk.kgd_mk_opening(x, E_prime, mu, Q0, K_Ic, t)
+
+
 def kgd_vertex(scene):
     """(name, exact(scene, t, dx)) of a KGD scene, by its name."""
     return KGD_VERTICES[scene["name"]]

@@ -94,20 +94,6 @@ def slope(t, values):
     return float(np.polyfit(np.log(t[half]), np.log(v), 1)[0])
 
 
-def opening_profile(run, scene):
-    """(t, x, w) of the crack's opening along the column centres at the last output time:
-    the jump of u_y across the crack line between the rows beside it."""
-    import h5py
-    from pdflow.io.fields import read_field
-    with h5py.File(run.out / "fields.h5", "r") as f:
-        times = f["times"][()]
-    u = read_field(run.out / "fields.h5", "displacement", len(times) - 1)
-    dx = scene["grid"]["dx"]
-    below = int(np.floor(scene["fracture"]["crack_path"]["y"] / dx - 0.5))
-    w = np.maximum(u[below + 1, :, 1] - u[below, :, 1], 0.0)
-    return float(times[-1]), (np.arange(w.size) + 0.5) * dx, w
-
-
 def profile_error(scene, t, x, w):
     """Relative L2 difference of the opening from the exact one over the exact crack."""
     exact_w = np.asarray(fracture.kgd_exact_opening(scene, x, t), dtype=float)
@@ -127,7 +113,8 @@ def measure(run, scene, scale):
         row[f"{key}_mean_error"] = float(np.mean(h[column][half] / exact[key][half]) - 1.0)
         row[f"{key}_slope"] = slope(t, h[column])
     row["toughness_factor"] = fracture.kgd_effective_toughness(scene, 1.0 + row["l_mean_error"])
-    profile = opening_profile(run, scene)
+    profile = fracture.crack_opening_profile(run, scene,
+                                             scene["fracture"]["crack_path"]["y"])
     row["profile_error"] = profile_error(scene, *profile)
     return row, (t, h, exact, profile)
 

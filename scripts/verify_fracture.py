@@ -97,19 +97,13 @@ def table(rows):
 def plot_sneddon(path, runs):
     import matplotlib
     matplotlib.use("Agg")
-    import h5py
     import matplotlib.pyplot as plt
     from pdflow.analysis import fracture_exact as exact
-    from pdflow.io.fields import read_field
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for run, scene in runs:
         dx = scene["grid"]["dx"]
-        with h5py.File(run.out / "fields.h5", "r") as f:
-            last = len(f["times"][()]) - 1
-        u = read_field(run.out / "fields.h5", "displacement", last)
-        below = int(np.floor(scene["fracture"]["initial_crack"]["y"] / dx - 0.5))
-        w = np.maximum(u[below + 1, :, 1] - u[below, :, 1], 0.0)
-        x = (np.arange(w.size) + 0.5) * dx
+        y = scene["fracture"]["initial_crack"]["y"]
+        _, x, w = fracture.crack_opening_profile(run, scene, y)
         ax.plot(x, w, marker=".", lw=1, label=f"pdflow, dx = {dx * 1e3:g} mm")
     a = scene["fracture"]["initial_crack"]["to"]
     p = fracture.face_pressure(scene, scene["time"]["t_end"])

@@ -193,6 +193,20 @@ KGD_VERTICES = {"kgd": ("zero-toughness similarity (M-vertex)", kgd_exact),
                 "kgd-transition": ("similarity solution at its K = 2 (MK)", kgd_mk_exact)}
 
 
+def crack_opening_profile(run, scene, y):
+    """(t, x, w) at the run's last output time: the opening across the line y, the jump of
+    u_y between the rows of nodes beside it, at the column centres (negative jumps as 0)."""
+    import h5py
+    from pdflow.io.fields import read_field
+    with h5py.File(run.out / "fields.h5", "r") as f:
+        times = f["times"][()]
+    u = read_field(run.out / "fields.h5", "displacement", len(times) - 1)
+    dx = scene["grid"]["dx"]
+    below = int(np.floor(y / dx - 0.5))
+    w = np.maximum(u[below + 1, :, 1] - u[below, :, 1], 0.0)
+    return float(times[-1]), (np.arange(w.size) + 0.5) * dx, w
+
+
 def kgd_exact_opening(scene, x, t):
     """The opening w(x, t) of a KGD scene's reference solution (zero beyond its tip)."""
     E_prime, mu, Q0 = plane_strain_modulus(scene), scene["flow"]["viscosity"], kgd_rate(scene)

@@ -276,7 +276,8 @@ def build_observers(scene, comm, grid, solid, loads, flow_problem, poro, model=N
                                   crack_rows(crack_line(frac), grid)))
         if out["leak_off"]:
             found.append(LeakOff(comm, grid, flow_problem, crack_rows(crack_line(frac), grid),
-                                 crack, poro.storage, poro.mobility))
+                                 crack, poro.storage, poro.mobility, poro.biot,
+                                 solid.material.constrained_modulus))
         found.append(FlowSolver(flow_problem.solver))
     for spec in scene["results"]:
         found.append(result_observer(scene, spec, grid, solid.material, poro))

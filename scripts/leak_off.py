@@ -4,9 +4,12 @@ kgd-leakoff scene on a series of grids (and permeabilities), the run's rock flui
 over Carter's sum for the run's own crack history and face pressure (output.leak_off), as
 histories and at the end, with the ratio extrapolated to dx -> 0 from the three finest grids.
 
-    python scripts/leak_off.py [-o pdflow-out/leak-off] [--ranks 2]
+    python scripts/leak_off.py [-o pdflow-out/leak-off] [--ranks 2] [--scene kgd-leakoff]
         [--runs 3e-15:0.01 3e-15:0.005 3e-15:0.0025 3e-14:0.01 3e-14:0.005]
         [--data docs/data/leak_off.csv] [--figure docs/figures/leak_off.png]
+
+With ``--scene kgd-leakoff-poroelastic`` the rock deforms (alpha = 0.8): Carter's estimate is
+the uniaxial-strain one, and the table adds the run over a rigid skeleton's estimate.
 
 Each run is K:DX, a permeability [m^2] and a grid [m]; the default's second rock has ten
 times the permeability, a diffusion length of about 0.4 times the crack: beyond Carter.
@@ -33,11 +36,12 @@ SCENE = "kgd-leakoff"
 TIMES = (3.0e-3, 6.0e-3, 1.2e-2)
 
 
-def run_case(outdir, dx, k, ranks):
+def run_case(outdir, name, dx, k, ranks):
     overrides = [f"grid.dx={dx}", f"flow.permeability={k}"]
-    scene = load_scene(SCENE, overrides)
-    out = outdir / f"dx{dx:.4g}-k{k:.3g}"
-    run = finished_run(out, scene) or run_pdflow(out, SCENE, overrides, timeout=24 * 3600,
+    scene = load_scene(name, overrides)
+    prefix = "" if name == SCENE else f"{name}-"
+    out = outdir / f"{prefix}dx{dx:.4g}-k{k:.3g}"
+    run = finished_run(out, scene) or run_pdflow(out, name, overrides, timeout=24 * 3600,
                                                  ranks=ranks)
     if run.returncode != 0:
         raise SystemExit(f"{out}: {run.exit_text()}")
@@ -60,7 +64,8 @@ def measure(out, seconds):
             "crack_length": float(h["crack_length"][-1]),
             "crack_to_injected": run.summary["results"]["fluid_volume"]["crack_to_injected"],
             "wall_time": seconds, "at": at, "history": (t, ratio),
-            "diffusivity": leak["diffusion_length"] ** 2 / t[-1]}
+            "diffusivity": leak["diffusion_length"] ** 2 / t[-1],
+            "ratio_rigid": leak.get("leaked_over_carter_rigid")}
 
 
 def extrapolated(rows):
@@ -77,13 +82,16 @@ def extrapolated(rows):
 
 def table(rows):
     heads = ["k [m^2]", "dx [m]", "sqrt(c t)/dx", "sqrt(c t)/crack", "leaked/injected",
-             "crack/injected"] + [f"run/Carter at {1e3 * t:g} ms" for t in TIMES] + ["wall [s]"]
+             "crack/injected"] + [f"run/Carter at {1e3 * t:g} ms" for t in TIMES]
+    rigid = any(r["ratio_rigid"] is not None for r in rows)
+    heads += ["run/rigid Carter at the end"] * rigid + ["wall [s]"]
     lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for r in rows:
         cells = [f"{r['permeability']:.3g}", f"{r['dx']:.4g}", f"{r['diffusion_over_dx']:.2f}",
                  f"{r['diffusion_over_crack']:.3f}", f"{r['leaked_over_injected']:.4f}",
                  f"{r['crack_to_injected']:.4f}"] + \
-                [f"{r['at'][t]:.4f}" for t in TIMES] + [f"{r['wall_time']:.0f}"]
+                [f"{r['at'][t]:.4f}" for t in TIMES] + \
+                [f"{r['ratio_rigid']:.4f}"] * rigid + [f"{r['wall_time']:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -93,6 +101,8 @@ def write_data(path, rows):
     fields = ["permeability", "dx", "diffusion_over_dx", "diffusion_over_crack", "leaked",
               "carter", "ratio", "leaked_over_injected", "crack_length", "crack_to_injected",
               "wall_time"]
+    if any(r["ratio_rigid"] is not None for r in rows):
+        fields.append("ratio_rigid")
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(fields + [f"ratio_at_{1e3 * t:g}ms" for t in TIMES])
@@ -101,7 +111,7 @@ def write_data(path, rows):
                             [f"{r['at'][t]:.6g}" for t in TIMES])
 
 
-def draw(path, rows):
+def draw(path, rows, name):
     from pdflow.analysis import plots
     plt = plots.plt
     fig, (ax, resolved) = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
@@ -116,7 +126,7 @@ def draw(path, rows):
         axis.grid(alpha=0.3)
     ax.set_xlabel("t [ms]")
     ax.set_ylabel("leaked by the run / Carter's")
-    ax.set_title("kgd-leakoff: the rock's fluid over Carter's 1D leak-off")
+    ax.set_title(f"{name}: the rock's fluid over Carter's 1D leak-off")
     ax.legend(fontsize="small")
     resolved.set_xscale("log")
     resolved.set_xlabel("diffusion length sqrt(c t) / dx")
@@ -128,6 +138,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="pdflow-out/leak-off")
     parser.add_argument("--ranks", type=int, default=2)
+    parser.add_argument("--scene", default=SCENE)
     parser.add_argument("--runs", nargs="+", metavar="K:DX",
                         default=["3e-15:0.01", "3e-15:0.005", "3e-15:0.0025", "3e-14:0.01",
                                  "3e-14:0.005"])
@@ -137,7 +148,7 @@ def main():
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     cases = [tuple(float(v) for v in text.split(":")) for text in args.runs]
-    rows = [measure(*run_case(outdir, dx, k, args.ranks)) for k, dx in cases]
+    rows = [measure(*run_case(outdir, args.scene, dx, k, args.ranks)) for k, dx in cases]
     print(table(rows))
     for k in sorted({k for k, _ in cases}):
         estimate = extrapolated([r for r in rows if r["permeability"] == k])
@@ -147,7 +158,7 @@ def main():
     if args.data:
         write_data(Path(args.data), rows)
     if args.figure:
-        draw(Path(args.figure), rows)
+        draw(Path(args.figure), rows, args.scene)
     return 0
 
 

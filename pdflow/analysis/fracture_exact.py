@@ -345,6 +345,21 @@ def carter_coefficient(storage, mobility):
     return 2.0 * np.sqrt(storage * mobility / np.pi)
 
 
+def carter_poroelastic(storage, biot, constrained_modulus):
+    """(S_1, gamma) of a face's leak-off into a poroelastic half-space in uniaxial strain
+    (the skeleton of drained constrained modulus M held laterally by the rock around the
+    thin diffusion layer). The face carries the fluid's pressure as both pore pressure and
+    normal traction, sigma_zz = -p_f through the layer, so the content
+    zeta = S p + alpha eps_zz = S_1 p - gamma S_1 p_f, S_1 = S + alpha^2 / M: the pressure
+    p = gamma p_f + p~ is the undrained response to the traction (gamma = alpha / (M S_1),
+    the loading efficiency; it changes no content) plus a diffusion of diffusivity
+    k / (mu S_1) with face value (1 - gamma) p_f, whose content S_1 int p~ dz is the fluid the
+    face let in. So the leak-off is (1 - gamma) times Carter's with storage S_1; at alpha = 0
+    it is Carter's with S (gamma: Wang, Theory of Linear Poroelasticity, 2000)."""
+    storage_1d = storage + biot ** 2 / constrained_modulus
+    return storage_1d, biot / (constrained_modulus * storage_1d)
+
+
 def carter_leaked(t, step_times, steps, storage, mobility):
     """Volume per unit face area taken by time t when the face pressure changes by
     ``steps[k]`` at ``step_times[k]`` (Duhamel's sum of the step response); steps after t

@@ -104,9 +104,11 @@ def check_leak_off(scene):
         raise SceneError("output.leak_off = true: the leak-off is of a crack's fluid into the "
                          "rock; this scene needs both a flow and a fracture section (set "
                          "output.leak_off = false)")
-    if flow["biot"] != 0.0:
-        raise SceneError(f"output.leak_off = true needs flow.biot = 0 (got {flow['biot']:g}): "
-                         "the rock's fluid is then s_r p, which the leak-off measures")
+    if not 0.0 <= flow["biot"] < 1.0:
+        raise SceneError(f"output.leak_off = true needs 0 <= flow.biot < 1 (got "
+                         f"{flow['biot']:g}): the leak-off tells the rock's skeleton term "
+                         "alpha_r chi_r eps_v from the crack's alpha_f = 1 by their Biot "
+                         "coefficients, which are both 1 at biot = 1")
 
 
 def check_probes(scene):

@@ -122,7 +122,7 @@ OUTPUT = Section({
                             "columns ahead of the initial crack's tip (results.tip_bonds)"),
     "leak_off": Flag(default=False,
                      doc="the fluid the rock's pores take from the crack against Carter's "
-                         "estimate (results.leak_off; needs flow, fracture and biot = 0)"),
+                         "estimate (results.leak_off; needs flow, fracture and 0 <= biot < 1)"),
     "progress_every": Number(default=2.0, unit="s of wall time", low=0.0, low_open=True),
     "checkpoint_every": Number(default=0, unit="steps", low=0, integer=True,
                                doc="write checkpoint.h5 every this many steps (0: only on "

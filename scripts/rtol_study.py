@@ -7,7 +7,8 @@ saturated forerunning cases (case 2 under crack-face pressure, case 3 under inje
 case 1 is dry and has no flow solve) at one grid: crack length at 0.3, 0.6 and 1 ms,
 forerunning events, mean CG iterations a step and the flow's share of the wall time. The
 loosest tolerance is the one whose consolidation errors keep three digits of the tightest's
-and whose crack histories stay within one dx of it, with the same events. Writes
+and whose crack histories stay within one dx of it (at 0.3, 0.6 and 1 ms, and over the
+whole history), with the same events. Writes
 OUTDIR/rtol.csv and OUTDIR/rtol.md; finished runs are read again.
 
     python scripts/rtol_study.py [-o pdflow-out/rtol-study] [--ranks 2] [--dx 0.005]
@@ -18,6 +19,8 @@ import argparse
 import csv
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -30,7 +33,8 @@ RTOLS = (1e-10, 1e-9, 1e-8, 1e-7, 1e-6)
 TIMES = (3e-4, 6e-4, 1e-3)
 CASES = ("forerunning-saturated", "forerunning-injection")
 COLUMNS = ("scene", "rtol", "u_top_l2", "p_bottom_l2", "crack_0.3ms", "crack_0.6ms",
-           "crack_1ms", "events", "iterations_mean", "flow_seconds", "wall_time")
+           "crack_1ms", "crack_gap_dx", "events", "iterations_mean", "flow_seconds",
+           "wall_time")
 
 
 def overrides(scene, rtol, dx):
@@ -68,7 +72,22 @@ def measure(scene, rtol, result):
         for t in TIMES:
             row[f"crack_{t * 1e3:g}ms"] = value_at(history["time"], history["crack_length"], t)
         row["events"] = len(results["forerunning_events"])
+        row["history"] = (np.asarray(history["time"]), np.asarray(history["crack_length"]))
     return row
+
+
+def crack_gaps(rows, dx):
+    """Each crack history's largest distance from the tightest tolerance's, over the whole
+    run, in dx (at the tightest run's history times): a crack that reaches the specimen's
+    end early says little at three fixed times."""
+    tightest = min(row["rtol"] for row in rows)
+    reference = {row["scene"]: row["history"] for row in rows
+                 if row["rtol"] == tightest and "history" in row}
+    for row in rows:
+        if "history" in row:
+            t_ref, c_ref = reference[row["scene"]]
+            t, c = row["history"]
+            row["crack_gap_dx"] = float(np.abs(np.interp(t_ref, t, c) - c_ref).max() / dx)
 
 
 def verdicts(rows, dx):
@@ -86,6 +105,7 @@ def verdicts(rows, dx):
                 same += [abs(row[f"crack_{t * 1e3:g}ms"] - ref[f"crack_{t * 1e3:g}ms"])
                          <= dx * (1 + 1e-9) for t in TIMES]
                 same.append(row["events"] == ref["events"])
+                same.append(row["crack_gap_dx"] <= 1.0 + 1e-9)
         found[rtol] = all(same)
     return found
 
@@ -95,13 +115,15 @@ def cell(value, fmt):
 
 
 def markdown(rows, keeps):
-    lines = ["| scene | rtol | u_top L2 | p_bottom L2 | crack 0.3 / 0.6 / 1 ms [m] | events | "
-             "CG its a step | flow [s] | wall [s] |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| scene | rtol | u_top L2 | p_bottom L2 | crack 0.3 / 0.6 / 1 ms [m] | "
+             "largest crack gap [dx] | events | CG its a step | flow [s] | wall [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
         cracks = " / ".join(cell(row.get(f"crack_{t * 1e3:g}ms"), ".4f") for t in TIMES) \
             if row["scene"] != "consolidation" else "-"
         lines.append(f"| {row['scene']} | {row['rtol']:g} | {cell(row.get('u_top_l2'), '.5e')} | "
                      f"{cell(row.get('p_bottom_l2'), '.5e')} | {cracks} | "
+                     f"{cell(row.get('crack_gap_dx'), '.2f')} | "
                      f"{cell(row.get('events'), 'd')} | {row['iterations_mean']:.2f} | "
                      f"{row['flow_seconds']:.1f} | {row['wall_time']:.1f} |")
     lines.append("")
@@ -123,10 +145,11 @@ def main():
     for rtol in args.rtols:
         for scene in ("consolidation",) + CASES:
             rows.append(measure(scene, rtol, run(out, scene, rtol, args.dx, args.ranks)))
-            print(rows[-1], flush=True)
+            print({k: v for k, v in rows[-1].items() if k != "history"}, flush=True)
+    crack_gaps(rows, args.dx)
     keeps = verdicts(rows, args.dx)
     with open(out / "rtol.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
     text = markdown(rows, keeps)

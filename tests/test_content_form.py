@@ -138,7 +138,7 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
     """Under a floor an opening that no liquid reaches is vapour at the floor; liquid that
     arrives fills the vapour first: a node keeps the floor's pressure while it holds vapour,
     the vapour is the opening less what the liquid brought and its compression (by
-    construction, to the KSP's residual), and once it is filled the pressure rises. (Raising the pressure to the floor
+    construction, to the round-off of the flux), and once it is filled the pressure rises. (Raising the pressure to the floor
     without a vapour to fill, as before, the pressure rose with the first drop and the
     vapour's volume never went.)"""
     w, dt, floor = 1e-6, 1e-3, -1e5
@@ -167,7 +167,8 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
         injected, stored, skeleton, _, cavitated = solver.ledger.local
         assert cavitated == pytest.approx(left, rel=1e-12)
         assert injected == pytest.approx(step * dt * rate, rel=1e-12)
-        # the balance's residual is the KSP's
+        # round-off: the flux terms, which sum to zero (1^T H = 0), are 1e8 times the
+        # volumes at this diffusion number (dt k / (mu S dx^2)), 2e-15 a step here
         assert abs(injected + cavitated - stored - skeleton) < 1e-6 * opening
         assert left == pytest.approx(opening + content - injected, abs=1e-6 * opening)
         assert np.all(p.getArray()[solver.vapour > 0.0] == floor)

@@ -351,3 +351,21 @@ def test_a_cavitation_floor_holds_and_its_vapour_enters_the_balance(pdflow, tmp_
     balance = h["volume_stored"] + h["volume_skeleton"] + h["volume_out"]
     assert np.abs(h["volume_injected"] + h["volume_cavitated"] - balance).max() < \
         1e-8 * h["volume_injected"].max()
+
+
+@pytest.mark.parametrize("scene, settings, rtol", [
+    ("kgd", ["--set", "grid.dx=0.02", "--set", "time.t_end=3e-3"], 1e-6),
+    ("consolidation", ["--set", "time.t_end=2e-3"], 1e-5)])
+def test_the_balance_does_not_depend_on_the_solver_tolerance(pdflow, tmp_path, scene,
+                                                             settings, rtol):
+    """A loose flow tolerance leaves each row's residual, but not their sum: the one shift of
+    the free rows after each solve closes the ledger to round-off (before it, kgd at rtol 1e-6
+    left 5e-7 of the injected unbalanced, consolidation's drained column at 1e-5 7e-17 m^2)."""
+    out = tmp_path / scene
+    result = pdflow(["run", scene] + settings + ["--set", "output.times=[]", "-o", out,
+                                                 "-flow_ksp_rtol", f"{rtol:g}"])
+    assert result.returncode == 0, result.stderr
+    final = read_summary(out)["results"]["fluid_volume"]["final"]
+    scale = max(abs(final[name]) for name in ("volume_injected", "volume_stored",
+                                              "volume_skeleton", "volume_out"))
+    assert abs(final["volume_residual"]) < 1e-12 * scale

@@ -81,23 +81,31 @@ def test_duhamel_of_a_ramp_sampled_at_midpoints(n):
     assert 0.0 < leaked / exact - 1.0 < 0.1 / n ** 1.5
 
 
+def same_record_on_1_and_3_ranks(pdflow, tmp_path, scene, columns):
+    """The scene at 1 cm for 3 ms on 1 and 3 ranks: the columns agree to 1e-9 of their
+    largest value; returns the 1-rank history (its run in tmp_path / "n1")."""
+    histories = {}
+    for ranks in (1, 3):
+        out = tmp_path / f"n{ranks}"
+        result = pdflow(["run", scene, "--set", "grid.dx=0.01", "--set", "time.t_end=3e-3",
+                         "--set", "output.times=[]", "-o", out], ranks=ranks)
+        assert result.returncode == 0, result.stderr
+        histories[ranks] = read_history(out)
+    one, three = histories[1], histories[3]
+    for name in columns:
+        scale = np.abs(one[name]).max()
+        assert np.abs(three[name] - one[name]).max() / scale < 1e-9, name
+    return one
+
+
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_leak_off_record_is_the_same_on_1_and_3_ranks(pdflow, tmp_path):
     """kgd-leakoff at 1 cm for 3 ms: the rock's fluid s_r int p and Carter's sum agree across
     rank counts, the rock holds what the ledger's storage holds less the crack's film (within
     the film's largest compression), and Carter's sum is positive from the first samples."""
-    histories = {}
-    for ranks in (1, 3):
-        out = tmp_path / f"n{ranks}"
-        result = pdflow(["run", "kgd-leakoff", "--set", "grid.dx=0.01", "--set",
-                         "time.t_end=3e-3", "--set", "output.times=[]", "-o", out], ranks=ranks)
-        assert result.returncode == 0, result.stderr
-        histories[ranks] = read_history(out)
-    one, three = histories[1], histories[3]
-    for name in ("volume_leaked", "volume_leaked_carter"):
-        scale = np.abs(one[name]).max()
-        assert np.abs(three[name] - one[name]).max() / scale < 1e-9, name
+    one = same_record_on_1_and_3_ranks(pdflow, tmp_path, "kgd-leakoff",
+                                       ("volume_leaked", "volume_leaked_carter"))
     # what the ledger stores beyond the rock's pores is the crack's film, compressed by at
     # most the inlet's pressure: 0 < film <= V_crack max(p) / K_w
     film = one["volume_stored"][-1] - one["volume_leaked"][-1]
@@ -131,17 +139,9 @@ def test_poroelastic_leak_off_record_is_the_same_on_1_and_3_ranks(pdflow, tmp_pa
     """kgd-leakoff-poroelastic at 1 cm for 3 ms: the record agrees across rank counts, and
     the uniaxial-strain estimate is (1 - gamma) sqrt(S_1 / S) of the rigid skeleton's at every
     sample (the same Duhamel sum, 0.719 for this rock)."""
-    histories = {}
-    for ranks in (1, 3):
-        out = tmp_path / f"n{ranks}"
-        result = pdflow(["run", "kgd-leakoff-poroelastic", "--set", "grid.dx=0.01", "--set",
-                         "time.t_end=3e-3", "--set", "output.times=[]", "-o", out], ranks=ranks)
-        assert result.returncode == 0, result.stderr
-        histories[ranks] = read_history(out)
-    one, three = histories[1], histories[3]
-    for name in ("volume_leaked", "volume_leaked_carter", "volume_leaked_carter_rigid"):
-        scale = np.abs(one[name]).max()
-        assert np.abs(three[name] - one[name]).max() / scale < 1e-9, name
+    one = same_record_on_1_and_3_ranks(
+        pdflow, tmp_path, "kgd-leakoff-poroelastic",
+        ("volume_leaked", "volume_leaked_carter", "volume_leaked_carter_rigid"))
     faced = one["volume_leaked_carter_rigid"] > 0.0
     assert faced[1:].all()
     ratio = one["volume_leaked_carter"][faced] / one["volume_leaked_carter_rigid"][faced]

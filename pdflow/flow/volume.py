@@ -20,8 +20,8 @@ and under the content form (``ThetaStep``) a coefficient change's jump adds (S -
 stored and (Q^T - Q'^T) u^{n-1} to skeleton (``record_content_change``), so that stored is
 1^T S p and skeleton 1^T Q^T u at every step: the fluid's compression and the skeleton's
 (and crack's) volume taken by fluid, with the coefficients of the step. Thus
-injected - stored - skeleton - out is the free rows' residual: the KSP's, to its
-tolerance. Under a cavitation floor (``record_cavitation``) the pressure cannot fall below
+injected - stored - skeleton - out is the sum of the free rows' residuals, which the step's
+closing shift (``ThetaStep._close_balance``) makes zero to round-off. Under a cavitation floor (``record_cavitation``) the pressure cannot fall below
 the floor: ``cavitated`` is the vapour volume present (formed where the solve fell below the
 floor, less what liquid has filled since), which joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
 The prescribed rows of S and H are kept as small matrices of those rows, so the step needs

@@ -19,8 +19,9 @@ flow:                                       # Table 2
   viscosity: 1.0e-3                         # Pa s
   theta: 0.5                                # stated
   coupling: fe
-  solver: {pc_type: mg}   # the open crack's permeability contrast: multigrid's iterations
+  solver: {pc_type: mg,   # the open crack's permeability contrast: multigrid's iterations
                           # do not grow with it (docs/performance.md)
+           ksp_rtol: 1.0e-7}  # the loosest that keeps the crack history (scripts/rtol_study.py)
   boundaries: {left: impermeable, right: drained, bottom: drained, top: drained}  # reconstruction
   sources:
     - {at: [0.0, 0.2], rate: 0.5}           # m^2/s: Q / 2 of Q = 1 m^3/s (paper-notes row 4)

@@ -50,7 +50,7 @@ from pdflow.flow.operator import ElementBlocks, StencilOperator
 from pdflow.flow.power import FlowPower
 from pdflow.flow.solver_options import DEFAULTS, PREFIX, option
 from pdflow.flow.stencil import LIBRARY
-from pdflow.flow.volume import VolumeLedger
+from pdflow.flow.volume import BalanceClosure, VolumeLedger
 
 _REASONS = {
     getattr(PETSc.KSP.ConvergedReason, name): name
@@ -134,7 +134,7 @@ class ThetaStep:
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
         self.power = self._divergence = None
-        self._balance_key = self._balance_ones = self._balance_weights = None
+        self.closure = BalanceClosure(self._set_prescribed)
 
     def _create_ksp(self):
         ksp = PETSc.KSP().create(comm=self.A.getComm())
@@ -310,7 +310,7 @@ class ThetaStep:
         self._extrapolate(p)
         self.ksp.solve(rhs, p)
         self._check_convergence()
-        self._close_balance(p, rhs)
+        self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
         if self.floor is not None:
             self._cavitate(p)
         if self.power is not None:
@@ -318,29 +318,6 @@ class ThetaStep:
                               self._divergence if coupled else None, jumps)
         self.ledger.record_pressure(dt, p, self.p_previous, self._work)
         return self.iterations
-
-    def _close_balance(self, p, rhs):
-        """Shift p^{n+1} on the free rows by the one constant that zeroes the sum of their
-        residuals, 1_f^T (b - A p) = 0: the step's fluid balance (the ledger's residual)
-        then holds to rounding whatever the KSP's tolerance, by a shift of that tolerance's
-        size. A is symmetric, so 1_f^T A p = (A 1_f)^T p: two local dots and one reduction a
-        step, and a product when A changes."""
-        key = (self.matrices.revision, self.dt)
-        if self._balance_key != key:
-            ones = self._balance_ones
-            if ones is None:
-                ones = self._balance_ones = p.duplicate()
-                self._balance_weights = p.duplicate()
-                ones.set(1.0)
-                self._set_prescribed(ones, 0.0)
-            self.operator().mult(ones, self._balance_weights)          # A 1_f
-            self._balance_total = self._balance_weights.sum()          # 1_f^T A 1_f
-            self._balance_key = key
-        ones, weights, b, values = (v.getArray(readonly=True) for v in
-                                    (self._balance_ones, self._balance_weights, rhs, p))
-        local = np.array([np.dot(ones, b) - np.dot(weights, values)])
-        residual = parallel.total(p.getComm().tompi4py(), local)[0]
-        p.axpy(residual / self._balance_total, self._balance_ones)
 
     def _cavitate(self, p):
         """The floor as vapour, node by node (a splitting of the lag's complementarity): where
@@ -408,13 +385,13 @@ class ThetaStep:
         if self.multigrid is not None:
             self.multigrid.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous, self.content_stored,
-                  self.content_skeleton, self._divergence, self._balance_ones,
-                  self._balance_weights):
+                  self.content_skeleton, self._divergence):
             if v is not None:
                 v.destroy()
         if self.power is not None:
             self.power.destroy()
         self.ledger.destroy()
+        self.closure.destroy()
 
 
 class FrozenThetaStep(ThetaStep):

@@ -21,8 +21,8 @@ stored and (Q^T - Q'^T) u^{n-1} to skeleton (``record_content_change``), so that
 1^T S p and skeleton 1^T Q^T u at every step: the fluid's compression and the skeleton's
 (and crack's) volume taken by fluid, with the coefficients of the step. Thus
 injected - stored - skeleton - out is the sum of the free rows' residuals, which the step's
-closing shift (``ThetaStep._close_balance``) makes zero to round-off. Under a cavitation floor (``record_cavitation``) the pressure cannot fall below
-the floor: ``cavitated`` is the vapour volume present (formed where the solve fell below the
+closing shift (``BalanceClosure``) makes zero to round-off. Under a cavitation floor
+(``record_cavitation``) the pressure cannot fall below the floor: ``cavitated`` is the vapour volume present (formed where the solve fell below the
 floor, less what liquid has filled since), which joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
 The prescribed rows of S and H are kept as small matrices of those rows, so the step needs
 neither S nor H whole.
@@ -30,6 +30,8 @@ neither S nor H whole.
 
 import numpy as np
 from petsc4py import PETSc
+
+from pdflow import parallel
 
 TERMS = ("injected", "stored", "skeleton", "out", "cavitated")
 
@@ -111,3 +113,39 @@ class VolumeLedger:
                     self._b):
             if obj is not None:
                 obj.destroy()
+
+
+class BalanceClosure:
+    """Shift p^{n+1} on the free rows by the one constant that zeroes the sum of their
+    residuals, 1_f^T (b - A p) = 0: the step's fluid balance (the ledger's residual) then
+    holds to round-off whatever the KSP's tolerance, by a shift of that tolerance's size.
+    A is symmetric, so 1_f^T A p = (A 1_f)^T p: two local dots and one reduction a step, and
+    a product when A changes (docs/design.md). ``zero_prescribed(vec, 0.0)`` zeroes a
+    vector's prescribed rows."""
+
+    def __init__(self, zero_prescribed):
+        self.zero_prescribed = zero_prescribed
+        self.key = self.ones = self.weights = None
+        self.total = None
+
+    def close(self, p, rhs, A, key):
+        """Shift p (the solve's answer for right-hand side rhs under operator A); ``key``
+        names A's state (revision and dt), so that A 1_f is formed again only when it
+        changes."""
+        if self.ones is None:
+            self.ones, self.weights = p.duplicate(), p.duplicate()
+            self.ones.set(1.0)
+            self.zero_prescribed(self.ones, 0.0)
+        if self.key != key:
+            A.mult(self.ones, self.weights)                      # A 1_f
+            self.total, self.key = self.weights.sum(), key       # 1_f^T A 1_f
+        ones, weights, b, values = (v.getArray(readonly=True) for v in
+                                    (self.ones, self.weights, rhs, p))
+        local = np.array([np.dot(ones, b) - np.dot(weights, values)])
+        residual = parallel.total(p.getComm().tompi4py(), local)[0]
+        p.axpy(residual / self.total, self.ones)
+
+    def destroy(self):
+        for v in (self.ones, self.weights):
+            if v is not None:
+                v.destroy()

@@ -22,8 +22,10 @@ stored and (Q^T - Q'^T) u^{n-1} to skeleton (``record_content_change``), so that
 (and crack's) volume taken by fluid, with the coefficients of the step. Thus
 injected - stored - skeleton - out is the sum of the free rows' residuals, which the step's
 closing shift (``BalanceClosure``) makes zero to round-off. Under a cavitation floor
-(``record_cavitation``) the pressure cannot fall below the floor: ``cavitated`` is the vapour volume present (formed where the solve fell below the
-floor, less what liquid has filled since), which joins the injected on the balance's side. Each rank keeps its own partial sums (no reduction a step); ``totals`` adds them.
+(``record_cavitation``) the pressure cannot fall below the floor: ``cavitated`` is the
+vapour volume present (formed where the solve fell below the floor, less what liquid has
+filled since), which joins the injected on the balance's side. Each rank keeps its own
+partial sums (no reduction a step); ``totals`` adds them.
 The prescribed rows of S and H are kept as small matrices of those rows, so the step needs
 neither S nor H whole.
 """

@@ -134,7 +134,8 @@ class ThetaStep:
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
         self.power = self._divergence = None
-        self.closure = BalanceClosure(self._set_prescribed)
+        # (the rows, not a bound method: a reference cycle would outlive PETSc at exit)
+        self.closure = BalanceClosure(self._local_rows)
 
     def _create_ksp(self):
         ksp = PETSc.KSP().create(comm=self.A.getComm())

@@ -122,11 +122,11 @@ class BalanceClosure:
     residuals, 1_f^T (b - A p) = 0: the step's fluid balance (the ledger's residual) then
     holds to round-off whatever the KSP's tolerance, by a shift of that tolerance's size.
     A is symmetric, so 1_f^T A p = (A 1_f)^T p: two local dots and one reduction a step, and
-    a product when A changes (docs/design.md). ``zero_prescribed(vec, 0.0)`` zeroes a
-    vector's prescribed rows."""
+    a product when A changes (docs/design.md). ``local_rows``: the prescribed rows as
+    positions in this rank's part of a Vec."""
 
-    def __init__(self, zero_prescribed):
-        self.zero_prescribed = zero_prescribed
+    def __init__(self, local_rows):
+        self.local_rows = np.asarray(local_rows)
         self.key = self.ones = self.weights = None
         self.total = None
 
@@ -137,7 +137,8 @@ class BalanceClosure:
         if self.ones is None:
             self.ones, self.weights = p.duplicate(), p.duplicate()
             self.ones.set(1.0)
-            self.zero_prescribed(self.ones, 0.0)
+            with self.ones as ones:
+                ones[self.local_rows] = 0.0
         if self.key != key:
             A.mult(self.ones, self.weights)                      # A 1_f
             self.total, self.key = self.weights.sum(), key       # 1_f^T A 1_f

@@ -168,7 +168,7 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
         assert cavitated == pytest.approx(left, rel=1e-12)
         assert injected == pytest.approx(step * dt * rate, rel=1e-12)
         # round-off: the flux terms, which sum to zero (1^T H = 0), are 1e8 times the
-        # volumes at this diffusion number (dt k / (mu S dx^2)), 2e-15 a step here
+        # volumes at this diffusion number (dt k / (mu S dx^2))
         assert abs(injected + cavitated - stored - skeleton) < 1e-6 * opening
         assert left == pytest.approx(opening + content - injected, abs=1e-6 * opening)
         assert np.all(p.getArray()[solver.vapour > 0.0] == floor)

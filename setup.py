@@ -58,6 +58,10 @@ OSB_KERNEL = kernel("pdflow.peridynamics.kernels._osb_kernel",
 # pdflow.flow.stencil runs its numpy version.
 Q1_KERNEL = kernel("pdflow.flow._q1_kernel", "pdflow/flow/q1_kernel.c", "Q1",
                    KERNEL_CFLAGS + USER_CFLAGS)
+# The multigrid V-cycle's fused level work (pdflow/flow/mg_kernel.c); without it the flow
+# solver's multigrid runs as PETSc's PCMG throughout.
+MG_KERNEL = kernel("pdflow.flow._mg_kernel", "pdflow/flow/mg_kernel.c", "MG",
+                   KERNEL_CFLAGS + USER_CFLAGS)
 
 
 class build_ext_always(build_ext):
@@ -74,7 +78,7 @@ setup(
     description="Hybrid FEM/peridynamic model of dynamic fracture in saturated porous solids",
     packages=find_packages(include=["pdflow", "pdflow.*"]),
     package_data={"pdflow.scene": ["builtin/*.yaml"]},
-    ext_modules=[OSB_KERNEL, Q1_KERNEL],
+    ext_modules=[OSB_KERNEL, Q1_KERNEL, MG_KERNEL],
     cmdclass={"build_ext": build_ext_always},
     python_requires=">=3.9",
     install_requires=["numpy", "pyyaml", "matplotlib"],

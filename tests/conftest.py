@@ -47,6 +47,30 @@ def run_pdflow(args, ranks=None, timeout=600, cwd=None):
                           env=mpi_env(), cwd=cwd or ROOT)
 
 
+def mpi_script_report(script, n, out, timeout=300):
+    """Run a tests/mpi_*.py script on n ranks with its JSON report written to ``out``: the
+    report, after checking a clean exit and its rank count."""
+    command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(script), str(out)]
+    done = subprocess.run(command, env=mpi_env(), capture_output=True, text=True,
+                          timeout=timeout)
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = json.loads(Path(out).read_text())
+    assert report["size"] == n
+    return report
+
+
+def mpi_script_reports(tmp_path_factory, script, timeout=300):
+    """report(n): ``mpi_script_report`` of ``script`` on n ranks, each rank count run once."""
+    reports = {}
+
+    def report(n):
+        if n not in reports:
+            out = tmp_path_factory.mktemp(f"{Path(script).stem}-n{n}") / "report.json"
+            reports[n] = mpi_script_report(script, n, out, timeout)
+        return reports[n]
+    return report
+
+
 @pytest.fixture
 def pdflow():
     return run_pdflow

@@ -5,18 +5,21 @@ the scene (``flow.solver``, a mapping of PETSc option names without the prefix, 
 short form ``flow.preconditioner``), and the command line (``-flow_pc_type mg``). The
 defaults and the scene's options are written into PETSc's options database, except where
 the command line set an option, and the solver reads them all with ``setFromOptions``, so
-what a run used is what ``-options_view`` shows. Three options are pdflow's own rather than
-PETSc's: ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
+what a run used is what ``-options_view`` shows. Five options are pdflow's own rather than
+PETSc's: ``mg_fused`` (the multigrid's stencil levels run as compiled loops,
+pdflow/flow/vcycle.py), ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
 assembled matrix, pdflow/flow/operator.py), ``incremental_update`` (a fractured run's
 coefficient changes are applied to the system, its stencil and coarse operators where they
-changed, instead of rebuilding them, pdflow/flow/theta.py) and ``mg_stencil_min_nodes`` (a multigrid level
-smooths with its stencil from this many nodes a rank on, pdflow/flow/multigrid.py).
+changed, instead of rebuilding them, pdflow/flow/theta.py), ``mg_stencil_min_nodes`` (a
+multigrid level smooths with its stencil from this many nodes a rank on) and
+``mg_coarse_max_nodes`` (the multigrid's coarsest level is the first of at most this many
+nodes, 0 for as coarse as the grid goes; both pdflow/flow/multigrid.py).
 """
 
 from petsc4py import PETSc
 
 from pdflow.errors import SceneError
-from pdflow.flow.multigrid import STENCIL_MIN_NODES
+from pdflow.flow.multigrid import COARSE_MAX_NODES, STENCIL_MIN_NODES
 
 PREFIX = "flow_"
 
@@ -40,6 +43,8 @@ DEFAULTS = {
     "stencil_operator": True,
     "incremental_update": True,
     "mg_stencil_min_nodes": STENCIL_MIN_NODES,
+    "mg_coarse_max_nodes": COARSE_MAX_NODES,
+    "mg_fused": True,
 }
 
 # The options this process wrote, so that a second build in the same process (tests) can

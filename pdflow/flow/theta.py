@@ -45,6 +45,7 @@ from petsc4py import PETSc
 
 from pdflow import parallel
 from pdflow.errors import InstabilityError
+from pdflow.flow import vcycle
 from pdflow.flow.multigrid import FlowMultigrid
 from pdflow.flow.operator import ElementBlocks, StencilOperator
 from pdflow.flow.power import FlowPower
@@ -124,10 +125,11 @@ class ThetaStep:
         # decided before the PC is made: a PC made "mg" and then switched would keep PCMG's
         # use of the operator (a shell) for the factorisation of block Jacobi
         self.pc_type = option("pc_type", DEFAULTS["pc_type"])
-        self.multigrid = None
+        self.multigrid = self.vcycle = None
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
-                matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]))
+                matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]),
+                option("mg_coarse_max_nodes", DEFAULTS["mg_coarse_max_nodes"]))
         self._built_revision = self._scale = None
         self.content_stored = self.content_skeleton = None
         self._jump_pending = False
@@ -144,10 +146,14 @@ class ThetaStep:
         ksp.getPC().setType(self.pc_type)
         # the step passes 2 p^n - p^{n-1} as the first guess for p^{n+1}
         ksp.setInitialGuessNonzero(True)
+        fused = self.multigrid is not None and vcycle.fusable(self.multigrid, self.stencil)
         if self.multigrid is not None:
-            # PCMG needs its interpolations before setFromOptions reads the level options
-            self.multigrid.configure(ksp.getPC())
+            if not fused:
+                # PCMG needs its interpolations before setFromOptions reads the level options
+                self.multigrid.configure(ksp.getPC())
             self.multigrid.update(self.A)
+        if fused:
+            self.vcycle = vcycle.install(ksp.getPC(), self.multigrid, self.stencil)
         ksp.setFromOptions()
         return ksp
 
@@ -347,10 +353,14 @@ class ThetaStep:
         self.reason = _REASONS.get(reason, str(reason))
         if reason < 0:
             raise FlowSolveError(
-                f"flow KSP ({self.ksp.getType()}/{self.ksp.getPC().getType()}) failed: "
+                f"flow KSP ({self.ksp.getType()}/{self.pc_name()}) failed: "
                 f"{self.reason} after {self.iterations} iterations, residual norm "
                 f"{self.ksp.getResidualNorm():.3e}",
                 facts={"reason": self.reason, "iterations": self.iterations})
+
+    def pc_name(self):
+        """The preconditioner's PETSc name ("mg" for the fused cycle, a Python PC)."""
+        return "mg" if self.vcycle is not None else self.ksp.getPC().getType()
 
     def statistics(self):
         """The solver and its iteration counts so far, for a run's summary (collective-free:
@@ -364,10 +374,14 @@ class ThetaStep:
             sub = options.getString("pc_type", "ilu")
             if sub in ("icc", "ilu"):
                 sub += f"({options.getInt('pc_factor_levels', 0)})"
+        elif self.vcycle is not None:
+            sub = (f"{len(self.multigrid.levels)} levels ({self.vcycle.levels()} fused), "
+                   + " > ".join(self.multigrid.sizes()))
         elif pc.getType() == "mg" and self.multigrid is not None:
             sub = f"{pc.getMGLevels()} levels, " + " > ".join(self.multigrid.sizes())
         coupling = self.matrices.coupling
-        return {"ksp_type": self.ksp.getType(), "pc_type": pc.getType(), "sub_pc": sub,
+        return {"ksp_type": self.ksp.getType(),
+                "pc_type": self.pc_name(), "sub_pc": sub,
                 "operator": "assembled" if self.stencil is None else "stencil",
                 "coupling": "assembled" if coupling is None else
                             ("compiled" if coupling.library is not None else "numpy"),
@@ -378,6 +392,8 @@ class ThetaStep:
 
     def destroy(self):
         self.ksp.destroy()
+        if self.vcycle is not None:
+            self.vcycle.release()
         for stencil in (self.h_stencil, self.stencil):   # the sharing one first
             if stencil is not None:
                 stencil.destroy()

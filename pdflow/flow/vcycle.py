@@ -1,0 +1,310 @@
+"""The flow multigrid's V-cycle with its stencil levels fused: a petsc4py Python PC.
+
+PCMG runs a level of the V-cycle as PETSc objects: a Richardson/Jacobi smoother before and
+after, a residual, a restriction and an interpolation through AIJ matrices, about ten passes
+over the level's vectors and two over its operator. On the levels whose operator pdflow
+holds as a 9-point stencil (the finest, and the coarse levels large enough to have one,
+multigrid.py) this PC does the same arithmetic in four compiled loops (mg_kernel.c): the
+pre-smoothing from zero fused with the residual, the restriction and the interpolation as
+tensor products of the 1D rules of multigrid.py, the post-smoothing. Below the stencil
+levels, an inner PCMG on the rest of FlowMultigrid's hierarchy (the coarse operators it
+keeps, the same options) does the coarse correction. The preconditioner is PCMG's V(1,1)
+cycle with damped Jacobi, to rounding (tests/test_vcycle.py).
+
+Each vector of a level lives on the level stencil's ghosted patch (owned nodes and one
+ring); a halo exchange fills the ring before a loop reads it: b, the residual, the coarse
+correction and the corrected x, four a level and a cycle.
+"""
+
+import atexit
+import ctypes
+import sysconfig
+import weakref
+from pathlib import Path
+
+import numpy as np
+from petsc4py import PETSc
+
+from pdflow import native
+
+from .solver_options import DEFAULTS, PREFIX, option
+
+LIBRARY_PATH = Path(__file__).with_name("_mg_kernel" + sysconfig.get_config_var("EXT_SUFFIX"))
+SOURCE_PATH = Path(__file__).with_name("mg_kernel.c")
+
+_n, _p = ctypes.c_ssize_t, ctypes.c_void_p
+SIGNATURES = {
+    "mg_down": (None, [_n, _n] + [_p] * 9),
+    "mg_post": (None, [_n, _n] + [_p] * 9 + [_n]),
+    "mg_restrict": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
+    "mg_interpolate": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
+}
+
+NATIVE = native.load("compiled multigrid cycle", LIBRARY_PATH, SOURCE_PATH, "mg", SIGNATURES)
+LIBRARY = NATIVE.library
+
+# The level options under which the fused cycle is PCMG's (solver_options.DEFAULTS); any
+# other smoother or cycle is left to PCMG.
+FUSABLE = {"mg_levels_ksp_type": "richardson", "mg_levels_pc_type": "jacobi",
+           "mg_levels_ksp_max_it": "1", "pc_mg_type": "multiplicative",
+           "pc_mg_cycle_type": "v", "pc_mg_multiplicative_cycles": "1",
+           "pc_mg_smoothup": "1", "pc_mg_smoothdown": "1"}
+
+
+def fusable(multigrid, fine):
+    """Whether the fused cycle can run: compiled, ``mg_fused`` on, the finest level's stencil
+    ``fine`` at hand, three levels at least (one fused, two for the inner PCMG), and the
+    options asking for the cycle it computes."""
+    if LIBRARY is None or fine is None or len(multigrid.levels) < 3 \
+            or not option("mg_fused", DEFAULTS["mg_fused"]):
+        return False
+    database = PETSc.Options(PREFIX)
+    return all(not database.hasName(key) or database.getString(key).lower() == value
+               for key, value in FUSABLE.items())
+
+
+def damping():
+    """The Richardson scale of the level smoothers (omega of x += omega D^-1 r)."""
+    return float(option("mg_levels_ksp_richardson_scale", "1.0"))
+
+
+def ghosted_layout(da):
+    """A DMDA of da's nodes and ownership with one ghost ring on every side, physical sides
+    included (left zero there), as StencilOperator's."""
+    return PETSc.DMDA().create(dim=2, sizes=da.getSizes(), dof=1, stencil_width=1,
+                               stencil_type="box", boundary_type=("ghosted", "ghosted"),
+                               ownership_ranges=da.getOwnershipRanges(), comm=da.getComm())
+
+
+def _address(array, offset=0):
+    return array.ctypes.data + array.itemsize * offset
+
+
+class _Patch:
+    """A level's local vectors on its ghosted layout: numpy arrays that PETSc Vecs wrap (no
+    Vec array is held borrowed across calls, which would outlive the Vec at exit)."""
+
+    def __init__(self, layout, names):
+        (xs, xe), (ys, ye) = layout.getRanges()
+        self.layout, self.nxo, self.nyo = layout, xe - xs, ye - ys
+        self.s = self.nxo + 2
+        size = (self.nyo + 2) * self.s
+        self.arrays = {name: np.zeros(size) for name in names}
+        self.vecs = {name: PETSc.Vec().createWithArray(array, comm=PETSc.COMM_SELF)
+                     for name, array in self.arrays.items()}
+
+    def exchange(self, name):
+        """Fill the ring of vector ``name`` from the neighbours' owned nodes."""
+        self.layout.localToLocal(self.vecs[name], self.vecs[name])
+
+    def interior(self, name):
+        """(address of the first owned node of ``name``, row length)."""
+        return _address(self.arrays[name], self.s + 1), self.s
+
+    def address(self, name):
+        return _address(self.arrays[name])
+
+    def destroy(self):
+        for vec in self.vecs.values():
+            vec.destroy()
+
+
+def restriction_rule(rule, fine_start, coarse_range):
+    """Per owned coarse node along one axis: its fine node on the fine patch (origin
+    fine_start - 1) and the weights of that node's two neighbours in P^T."""
+    left, right, weight = rule
+    points = np.flatnonzero(left == right)              # the fine nodes of the coarse ones
+    c = np.arange(*coarse_range)
+    f = points[c]
+
+    def weight_on(g, c):
+        inside = (g >= 0) & (g < left.size)
+        g = np.clip(g, 0, left.size - 1)
+        value = (1.0 - weight[g]) * (left[g] == c) + weight[g] * (right[g] == c)
+        return np.where(inside, value, 0.0)
+
+    return (f - (fine_start - 1)).astype(np.intp), weight_on(f - 1, c), weight_on(f + 1, c)
+
+
+def interpolation_rule(rule, fine_range, coarse_start):
+    """Per owned fine node along one axis: its left and right coarse nodes on the coarse
+    patch (origin coarse_start - 1) and the right one's weight."""
+    left, right, weight = (a[fine_range[0]:fine_range[1]] for a in rule)
+    origin = coarse_start - 1
+    return ((left - origin).astype(np.intp), (right - origin).astype(np.intp),
+            np.ascontiguousarray(weight, dtype=float))
+
+
+class _Transfer:
+    """The arrays of mg_restrict and mg_interpolate between a fine level and its coarse one."""
+
+    def __init__(self, rules, fine, coarse):
+        (xs, xe), (ys, ye) = fine.getRanges()
+        (cxs, cxe), (cys, cye) = coarse.getRanges()
+        self.nxc, self.nyc = cxe - cxs, cye - cys
+        rx, ry = (restriction_rule(r, start, span) for r, start, span in
+                  zip(rules, (xs, ys), ((cxs, cxe), (cys, cye))))
+        ix, iy = (interpolation_rule(r, span, start) for r, span, start in
+                  zip(rules, ((xs, xe), (ys, ye)), (cxs, cys)))
+        self.keep = rx + ry + ix + iy                     # the arrays the pointers point into
+        self.restrict_args = [_address(a) for a in rx + ry]
+        self.interpolate_args = [_address(a) for a in ix + iy]
+
+
+def install(pc, multigrid, fine):
+    """Make ``pc`` the fused cycle, under a prefix of its own, so that the KSP's
+    setFromOptions does not make it the options' ``pc_type`` again; returns its context,
+    which the caller releases."""
+    cycle = FusedVCycle(multigrid, fine)
+    pc.setOptionsPrefix(PREFIX + "fused_")
+    pc.setType(PETSc.PC.Type.PYTHON)
+    pc.setPythonContext(_Context(cycle))
+    _HELD[id(cycle)] = pc                     # (a wrapper holds a reference of its own)
+    return cycle
+
+
+# The fused PCs not yet released, held here so that none is dropped into petsc4py's garbage
+# (a dropped parallel object is freed by PetscFinalize, after the interpreter's end, and a
+# Python PC freed then calls into it and crashes the exit).
+_HELD = {}
+
+
+@atexit.register           # before PetscFinalize (registered at PETSc's import, run after)
+def _detach_held():
+    """Detach the PCs still held while Python runs: nothing calls back later."""
+    if PETSc.Sys.isInitialized() and not PETSc.Sys.isFinalized():
+        for pc in _HELD.values():
+            _detach(pc)
+
+
+def _detach(pc):
+    """Make pc a plain PC without operators (they may be Python shells), so that a wrapper
+    of it kept elsewhere and freed at PetscFinalize calls no Python."""
+    pc.setType(PETSc.PC.Type.NONE)
+    pc.reset()
+
+
+class _Context:
+    """What the PC holds: a weak reference to the cycle, so that the cycle and its PETSc
+    objects go with the solver that owns it (petsc4py 3.18 keeps a Python PC's context
+    alive past the PC's destruction)."""
+
+    def __init__(self, cycle):
+        self.cycle = weakref.ref(cycle)
+
+    def setUp(self, pc):
+        self.cycle().setUp(pc)
+
+    def apply(self, pc, b, y):
+        self.cycle().apply(pc, b, y)
+
+
+class FusedVCycle:
+    """The Python-PC context: ``apply`` runs one V-cycle. ``multigrid`` is the FlowMultigrid
+    (its hierarchy, rules, stencils and coarse operators), ``fine`` the finest level's
+    StencilOperator; the fused levels are the finest and the coarse levels below it that
+    have a stencil; ``inner`` is the PCMG on the levels below those."""
+
+    def __init__(self, multigrid, fine, omega=None):
+        self.omega = damping() if omega is None else float(omega)
+        levels = multigrid.levels                        # coarsest first
+        finest = len(levels) - 1
+        stencils = {finest: fine, **{l: s for l, s in enumerate(multigrid.stencils)
+                                     if s is not None}}
+        fused = [finest]
+        # the inner PCMG keeps two levels at least (PCMG of one smooths where it should solve)
+        while fused[-1] - 1 in stencils and fused[-1] - 1 > 1:
+            fused.append(fused[-1] - 1)
+        self.stencils = [stencils[l] for l in fused]
+        self.patches = [_Patch(s.ghosted, ("b", "x", "r", "w")) for s in self.stencils]
+        self.transfers = [_Transfer(multigrid.rules[l - 1], levels[l], levels[l - 1])
+                          for l in fused]
+        self.top = fused[-1] - 1                         # the inner PCMG's finest level
+        self.inner_layout = ghosted_layout(levels[self.top])
+        self.inner_patch = _Patch(self.inner_layout, ("x",))
+        self.inner_b = levels[self.top].createGlobalVec()
+        self.inner_x = self.inner_b.duplicate()
+        self.inner = PETSc.PC().create(comm=levels[0].getComm())
+        self.inner.setOptionsPrefix(PREFIX)
+        multigrid.configure(self.inner, top=self.top + 1)
+        # the levels read their options (mg_levels_*, mg_coarse_*); the PC itself does not,
+        # so that PREFIX's pc_type cannot replace it (its cycle is FUSABLE's by construction)
+        self.inner.getMGCoarseSolve().setFromOptions()
+        for level in range(1, self.top + 1):
+            self.inner.getMGSmoother(level).setFromOptions()
+        self.multigrid = multigrid
+        self._w_global = [s.ghosted.createGlobalVec() for s in self.stencils]
+
+    def levels(self):
+        """How many levels are fused (the rest are the inner PCMG's)."""
+        return len(self.stencils)
+
+    # ---- petsc4py's Python-PC interface --------------------------------------------------
+
+    def setUp(self, pc):
+        """After the operator changed: the smoothers' omega / diag, the inner PCMG."""
+        for stencil, patch, w in zip(self.stencils, self.patches, self._w_global):
+            with w as values:
+                values[:] = self.omega * (1.0 / stencil.diag.ravel())
+            patch.layout.globalToLocal(w, patch.vecs["w"])
+        self.inner.setUp()
+
+    def apply(self, pc, b, y):
+        """y = one V-cycle applied to b (collective)."""
+        patch = self.patches[0]
+        patch.layout.globalToLocal(b, patch.vecs["b"])
+        with y as out:
+            self._cycle(0, _address(out), patch.nxo)
+
+    # ---- the cycle ---------------------------------------------------------------------
+
+    def _weights(self, level):
+        stencil = self.stencils[level]
+        e, n, ne, nw = stencil.forward
+        return [_address(a) for a in (stencil.diag, e, n, ne, nw)]
+
+    def _cycle(self, level, out, out_stride):
+        """The V-cycle from ``level`` (0: the finest) down, its b in the patch: x left at
+        ``out`` (row length ``out_stride``)."""
+        patch, transfer = self.patches[level], self.transfers[level]
+        weights = self._weights(level)
+        LIBRARY.mg_down(patch.nxo, patch.nyo, *weights, patch.address("w"),
+                        patch.address("b"), patch.address("x"), patch.address("r"))
+        patch.exchange("r")
+        coarse = self._coarse_correction(level, transfer, patch)
+        LIBRARY.mg_interpolate(patch.nxo, patch.nyo, *transfer.interpolate_args, *coarse,
+                               *patch.interior("x"))
+        patch.exchange("x")
+        LIBRARY.mg_post(patch.nxo, patch.nyo, *weights, patch.address("w"),
+                        patch.address("b"), patch.address("x"), out, out_stride)
+
+    def _coarse_correction(self, level, transfer, patch):
+        """Restrict the level's residual, cycle on the coarse level (fused or the inner
+        PCMG): (address, row length) of the coarse correction's patch, its ring filled."""
+        if level + 1 < len(self.patches):
+            coarse = self.patches[level + 1]
+            LIBRARY.mg_restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
+                                patch.address("r"), patch.s, *coarse.interior("b"))
+            coarse.exchange("b")
+            self._cycle(level + 1, *coarse.interior("r"))
+            coarse.exchange("r")
+            return coarse.address("r"), coarse.s
+        with self.inner_b as values:
+            LIBRARY.mg_restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
+                                patch.address("r"), patch.s, _address(values), transfer.nxc)
+        self.inner.apply(self.inner_b, self.inner_x)
+        self.inner_layout.globalToLocal(self.inner_x, self.inner_patch.vecs["x"])
+        return self.inner_patch.address("x"), self.inner_patch.s
+
+    def release(self):
+        """Destroy the PETSc objects (not named destroy: petsc4py would call that with the
+        PC as it destroys it)."""
+        held = _HELD.pop(id(self), None)
+        if held is not None:
+            _detach(held)
+            held.destroy()
+        self.inner.destroy()
+        for patch in self.patches + [self.inner_patch]:
+            patch.destroy()
+        for obj in self._w_global + [self.inner_b, self.inner_x, self.inner_layout]:
+            obj.destroy()

@@ -6,12 +6,15 @@ Each case runs as a user runs it (``python -m pdflow run``, under ``mpirun`` for
 one rank) with no field output; the stage times come from its summary.json (the slowest
 rank's), per step, with the flow's share against the PD force: ``Flow solve`` + ``Flow
 assembly`` over ``PD force``. With ``--against TREE`` every case also runs from that source
-tree (a git worktree of an earlier commit, say), the two taking turns, and the table gives
-both and their ratio. The crack length at the end is printed beside, so that a speed-up
+tree (a git worktree of an earlier commit, say), and with ``--against-options "OPTS"`` with
+these PETSc options added (from this tree unless --against is given too: the fused V-cycle
+against PCMG is ``--against-options "-flow_mg_fused false"``); the two take turns, and the
+table gives both and their ratio. The crack length at the end is printed beside, so that a speed-up
 shows the same answer.
 
     python scripts/bench_cases.py [--dx 0.005] [--t-end 1e-4] [--ranks 2]
         [--cases dry saturated injection] [--against /path/to/other/checkout]
+        [--against-options "PETSc options of the other run"]
         [-o pdflow-out/bench-cases] [PETSc options after --]
 """
 
@@ -75,18 +78,25 @@ def main():
     parser.add_argument("--cases", nargs="+", default=list(SCENES), choices=list(SCENES))
     parser.add_argument("--against", type=Path, default=None,
                         help="another pdflow source tree, timed beside this one")
+    parser.add_argument("--against-options", default="",
+                        help="PETSc options added to the other run")
     parser.add_argument("-o", "--output", type=Path, default=Path("pdflow-out/bench-cases"))
     args, extra = parser.parse_known_args()
     extra = [e for e in extra if e != "--"]
-    trees = [("this", ROOT)] + ([("against", args.against.resolve())] if args.against else [])
+    runs = [("this", ROOT, extra)]
+    if args.against or args.against_options:
+        runs.append(("against", (args.against or ROOT).resolve(),
+                     extra + args.against_options.split()))
     print(f"dx = {args.dx} m, t_end = {args.t_end} s, {args.ranks} rank(s); ms a step")
+    for label, tree, options in runs:
+        print(f"{label}: {tree} {' '.join(options)}")
     print("| case, tree | " + " | ".join(STAGES) + " | flow / PD | CG its | wall [s] | crack [m] |")
     print("|---" * (len(STAGES) + 5) + "|")
     for case in args.cases:
         timings = {}
-        for label, tree in trees:
+        for label, tree, options in runs:
             out = args.output / f"{case}-{label}"
-            timings[label] = per_step(run(tree, out.resolve(), SCENES[case], args, extra))
+            timings[label] = per_step(run(tree, out.resolve(), SCENES[case], args, options))
             print(row(f"{case}, {label}", timings[label]), flush=True)
         if len(timings) == 2:
             print(f"| {case}: wall against / this | {timings['against']['wall'] / timings['this']['wall']:.2f} |")

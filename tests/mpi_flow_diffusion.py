@@ -130,7 +130,7 @@ def main(out):
     results, lines = {}, []
     error, results["strip"], strip = run_strip(0.5, 16)
     lines.append(f"strip theta=0.5 dt=T/16: max error/p0 {error:.3e}, "
-                 f"KSP {strip.ksp.getType()}/{strip.ksp.getPC().getType()} "
+                 f"KSP {strip.ksp.getType()}/{strip.pc_name()} "
                  f"rtol {strip.ksp.getTolerances()[0]:g}, "
                  f"{strip.total_iterations} iterations over 16 steps, last {strip.reason}")
     for name, layout in (("coupled_x", (size, 1)), ("coupled_y", (1, size))):

@@ -8,7 +8,6 @@ depend on the number of ranks (the reason to offer it: block Jacobi's count grow
 blocks).
 """
 
-import json
 import pathlib
 import re
 import subprocess
@@ -17,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import mpi_env, read_history, read_summary
+from conftest import mpi_env, mpi_script_reports, read_history, read_summary
 
 SCRIPT = pathlib.Path(__file__).with_name("mpi_multigrid.py")
 FLOW_SCRIPT = pathlib.Path(__file__).with_name("mpi_flow_diffusion.py")
@@ -40,20 +39,12 @@ def stencils_match(error):
 @pytest.fixture(scope="module")
 def multigrid_report(tmp_path_factory):
     """The report of tests/mpi_multigrid.py on n ranks, each run once."""
-    reports = {}
+    run = mpi_script_reports(tmp_path_factory, SCRIPT, timeout=120)
 
     def report(n):
-        if n not in reports:
-            out = tmp_path_factory.mktemp(f"mg-n{n}") / "mg.json"
-            command = ["mpirun", "--oversubscribe", "-n", str(n), sys.executable, str(SCRIPT),
-                       str(out)]
-            done = subprocess.run(command, env=mpi_env(), capture_output=True, text=True,
-                                  timeout=120)
-            assert done.returncode == 0, done.stderr[-3000:]
-            reports[n] = json.loads(out.read_text())
-            assert reports[n]["size"] == n
-            assert len(reports[n]["results"]) == len(EXPECTED_LEVELS) * (1 if n == 1 else 2)
-        return reports[n]
+        found = run(n)
+        assert len(found["results"]) == len(EXPECTED_LEVELS) * (1 if n == 1 else 2)
+        return found
     return report
 
 
@@ -181,7 +172,8 @@ def _reference(tmp_path):
 @pytest.mark.slow
 @pytest.mark.mpi
 def test_consolidation_with_multigrid_on_1_2_and_3_ranks(pdflow, tmp_path):
-    # the column coarsens along its length only (12 x 400 -> ... -> 12 x 8)
+    # the column coarsens along its length only, to the first level of at most
+    # COARSE_MAX_NODES = 2000 nodes (12 x 400 -> 12 x 201 -> 12 x 101)
     args = ["--set", "time.t_end=0.004", "--set", "output.times=[0.004]"]
     result = pdflow(["run", "consolidation", "-o", tmp_path / "default", *args], ranks=1)
     assert result.returncode == 0, result.stderr
@@ -193,7 +185,8 @@ def test_consolidation_with_multigrid_on_1_2_and_3_ranks(pdflow, tmp_path):
                         ranks=ranks)
         assert result.returncode == 0, result.stderr
         solver = read_summary(out)["flow_solver"]
-        assert solver["pc_type"] == "mg" and solver["sub_pc"].startswith("7 levels, 12x400 >")
+        assert solver["pc_type"] == "mg"
+        assert solver["sub_pc"] == "3 levels (1 fused), 12x400 > 12x201 > 12x101"
         totals[ranks] = solver["iterations_total"]
         curves = read_history(out)
         for key in ("u_top", "p_bottom"):
@@ -278,3 +271,22 @@ def test_the_scene_chooses_the_preconditioner_and_the_command_line_wins(pdflow, 
         assert result.returncode == 0, result.stderr
         chosen[name] = read_summary(out)["flow_solver"]["pc_type"]
     assert chosen == {"default": "bjacobi", "scene": "mg", "command line": "bjacobi"}
+
+
+@pytest.mark.parametrize("sizes, limit, expected", [
+    ((800, 160), 2000, ["51x11", "101x21", "201x41", "401x81", "800x160"]),
+    ((800, 160), 0, ["8x11", "14x11", "26x11", "51x11", "101x21", "201x41", "401x81",
+                     "800x160"]),
+    ((12, 400), 2000, ["12x101", "12x201", "12x400"]),
+    ((37, 23), 2000, ["19x12", "37x23"]),        # a level below the finest, always
+])
+def test_the_hierarchy_stops_at_the_first_level_of_at_most_the_coarse_bound(sizes, limit,
+                                                                            expected):
+    from petsc4py import PETSc
+    from pdflow.flow.multigrid import hierarchy
+    da = PETSc.DMDA().create(dim=2, sizes=sizes, dof=1, stencil_width=1, stencil_type="box",
+                             comm=PETSc.COMM_SELF)
+    levels, interpolations, _, _ = hierarchy(da, limit)
+    assert ["x".join(map(str, level.getSizes())) for level in levels] == expected
+    for obj in levels + interpolations:
+        obj.destroy()

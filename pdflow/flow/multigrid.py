@@ -30,6 +30,10 @@ from .stencil import LIBRARY
 # own fewer than MIN_OWNED of them (a DMDA needs at least one a rank).
 MIN_NODES = 8
 MIN_OWNED = 2
+# The hierarchy of a solver stops at the first level of at most this many nodes, which is
+# then factored: below it a level costs halo exchanges (latency) and saves no iteration
+# (docs/performance.md, "The coarsest level").
+COARSE_MAX_NODES = 2000
 
 
 def coarse_points(n):
@@ -125,13 +129,15 @@ def interpolation(fine, coarse, rules):
     return mat
 
 
-def hierarchy(da):
+def hierarchy(da, coarse_max_nodes=0):
     """(DMDAs from coarsest to finest, interpolations P_l from level l - 1 to l, node
     positions along x and y of each level in fine-grid cells, and the 1D rules of each P_l
-    along x and y (``interpolation_1d`` of its finer level's nodes), coarsest first)."""
+    along x and y (``interpolation_1d`` of its finer level's nodes), coarsest first). The
+    coarsening stops at the first level below the finest with at most ``coarse_max_nodes``
+    nodes (0: where the axes can be coarsened no more)."""
     levels, operators, rules = [da], [], []
     positions = [[np.arange(n, dtype=float) for n in da.getSizes()]]
-    while True:
+    while len(levels) == 1 or np.prod(levels[-1].getSizes()) > coarse_max_nodes:
         step = coarsen(levels[-1])
         if step is None:
             break
@@ -210,8 +216,8 @@ class FlowMultigrid:
     multiply; the products are of the assembled matrix A, which ``update`` takes again after
     every rebuild (a fractured scene's coefficients change)."""
 
-    def __init__(self, da, stencil_min_nodes=STENCIL_MIN_NODES):
-        self.levels, self.interpolations, _, self.rules = hierarchy(da)
+    def __init__(self, da, stencil_min_nodes=STENCIL_MIN_NODES, coarse_max_nodes=0):
+        self.levels, self.interpolations, _, self.rules = hierarchy(da, coarse_max_nodes)
         self.coarse_operators = [None] * (len(self.levels) - 1)
         # The coarse levels above the coarsest smooth with the stencil of their operator
         # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled and with at
@@ -221,7 +227,7 @@ class FlowMultigrid:
                          if LIBRARY is not None and l > 0
                          and self._large(level, stencil_min_nodes)
                          else None for l, level in enumerate(self.levels[:-1])]
-        self.pc = None
+        self.pc, self.pc_levels = None, len(self.levels)
 
     @staticmethod
     def _large(da, min_nodes):
@@ -229,14 +235,20 @@ class FlowMultigrid:
         rank: the levels' operators must be of one kind everywhere)."""
         return np.prod(da.getSizes()) >= min_nodes * da.getComm().getSize()
 
-    def configure(self, pc):
+    def configure(self, pc, top=None):
         """Make ``pc`` this multigrid (before its setFromOptions, which reads the levels'
-        smoother options: pdflow's defaults are in flow/solver_options.py)."""
+        smoother options: pdflow's defaults are in flow/solver_options.py), or its ``top``
+        coarsest levels only (the inner cycle of vcycle.FusedVCycle, whose finest operator
+        is then that of level top - 1)."""
+        self.pc_levels = len(self.levels) if top is None else top
         pc.setType("mg")
-        pc.setMGLevels(len(self.levels))
-        for level, P in enumerate(self.interpolations, start=1):
+        pc.setMGLevels(self.pc_levels)
+        for level, P in enumerate(self.interpolations[:self.pc_levels - 1], start=1):
             pc.setMGInterpolation(level, P)
         self.pc = pc
+        for level in range(min(self.pc_levels, len(self.coarse_operators))):
+            if self.coarse_operators[level] is not None:      # configured after an update
+                self._set_level_operators(level)
 
     def update(self, A):
         """Coarse operators P_l^T A_l P_l from the finest assembled A down (reusing their
@@ -250,9 +262,18 @@ class FlowMultigrid:
             stencil = self.stencils[level]
             if stencil is not None:
                 stencil.read(fine)
-            if self.pc is not None:
-                operator = fine if stencil is None else stencil.as_matrix()
-                self.pc.getMGSmoother(level).setOperators(operator, fine)
+            self._set_level_operators(level)
+
+    def _set_level_operators(self, level):
+        """Give the PC's smoother of ``level`` its operator (the stencil shell where there is
+        one) and matrix, and the PC itself if that is its finest level."""
+        if self.pc is None or level >= self.pc_levels:
+            return
+        fine, stencil = self.coarse_operators[level], self.stencils[level]
+        operator = fine if stencil is None else stencil.as_matrix()
+        self.pc.getMGSmoother(level).setOperators(operator, fine)
+        if level == self.pc_levels - 1:
+            self.pc.setOperators(operator, fine)
 
     def add(self, blocks):
         """Add a change of the finest assembled A, given as ElementBlocks of every rank, to

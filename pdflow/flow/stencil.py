@@ -115,8 +115,12 @@ class Q1Coupling:
         their inside neighbour's (C-contiguous, shape (nej, nei))."""
         (i0, i1), (j0, j1) = self.box_range
         (oi0, oi1), (oj0, oj1) = self.owned
-        pad = ((oj0 - j0, j1 - oj1), (oi0 - i0, i1 - oi1))
-        return np.ascontiguousarray(np.pad(np.asarray(alpha, dtype=float), pad, mode="edge"))
+        out = np.empty((j1 - j0, i1 - i0))
+        a, b, c, d = oj0 - j0, oj1 - j0, oi0 - i0, oi1 - i0
+        out[a:b, c:d] = alpha                  # np.pad(mode="edge"), without its overhead
+        out[:a, c:d], out[b:, c:d] = out[a, c:d], out[b - 1, c:d]
+        out[:, :c], out[:, d:] = out[:, c:c + 1], out[:, d - 1:d]
+        return out
 
     def _alpha(self, alpha, key):
         """The extended array of ``alpha``, kept under ``key`` (a name and a revision) so

@@ -426,6 +426,9 @@ def test_missing_or_stale_q1_library_is_reported_not_raised(tmp_path):
     assert stale.library is None and "stale" in stale.reason and "pip install" in stale.reason
     assert stencil.NATIVE.available and stencil.NATIVE.reason is None
     assert stencil.LIBRARY is stencil.NATIVE.library
-    # the coupling's loops and the stencil operator's product (operator.py) are all typed
-    for name in ("q1_divergence", "q1_pressure_force", "q1_stencil_apply"):
+    # the coupling's loops are typed, and so are the stencil's (operator.py, mg_kernel.c)
+    for name in ("q1_divergence", "q1_pressure_force"):
         assert getattr(stencil.LIBRARY, name).argtypes is not None
+    from pdflow.flow import operator
+    for name in ("mg_apply", "mg_down", "mg_post", "mg_restrict", "mg_interpolate"):
+        assert getattr(operator.LIBRARY, name).argtypes is not None

@@ -1,4 +1,5 @@
-/* The multigrid V-cycle's work on a 9-point stencil level, fused (pdflow/flow/vcycle.py).
+/* The loops of the flow system's 9-point stencil: its product (pdflow/flow/operator.py) and
+ * the multigrid V-cycle's work on a stencil level, fused (pdflow/flow/vcycle.py).
  *
  * A level holds its symmetric operator as the stencil of pdflow/flow/operator.py: the
  * diagonal over the owned nodes and four forward weights (east, north, north-east,
@@ -8,6 +9,7 @@
  * weights toward it.  One damped Jacobi sweep with w = omega / diag before and after the
  * coarse correction, as PETSc's PCMG does with Richardson/Jacobi smoothers:
  *
+ *   mg_apply        y = A x
  *   mg_down         x = w b (ring too, from zero), r = b - A x
  *   mg_restrict     b_c = P^T r, P the bilinear interpolation (pdflow/flow/multigrid.py)
  *   mg_interpolate  x += P x_c
@@ -18,7 +20,14 @@
  * operations.  Interpolation and restriction are tensor products of the 1D rules: every
  * fine node takes its left and right coarse node with weights (1 - w, w), so a coarse node
  * gathers from its fine node and that node's two neighbours (the arrays give, per coarse
- * node, the fine node and the two neighbours' weights).  Plain C, standard headers only.
+ * node, the fine node and the two neighbours' weights).
+ *
+ * Regular runs: in a homogeneous region every node's nine weights are the same numbers, c =
+ * (diag, e, n, ne, nw), and w = w0.  ``runs`` lists, per owned row, up to K intervals
+ * [lo, hi) of such nodes (row j: runs[j (2K + 1)] intervals, then lo, hi pairs); there the
+ * loops read c instead of the weight planes, 16 bytes a node instead of 56, with the same
+ * products summed in the same order, so the result is the same to the bit.  A node in no
+ * run takes the general loop, which is right for any node.  Plain C, standard headers only.
  */
 #include <stddef.h>
 
@@ -29,7 +38,7 @@ typedef ptrdiff_t idx;
 #endif
 const char *mg_source_sha256(void) { return MG_SOURCE_SHA256; }
 
-/* (A x) at owned node a of the row whose centre pointers are given (as q1_stencil_apply) */
+/* (A x) at owned node a of the row whose centre pointers are given */
 #define STENCIL_ROW_POINTERS(row)                                                        \
     const double *xc = x + (row), *xs = xc - s, *xn = xc + s;                           \
     const double *ec = e + (row), *nc = n + (row), *ns = n + (row) - s;                 \
@@ -41,37 +50,98 @@ const char *mg_source_sha256(void) { return MG_SOURCE_SHA256; }
      + nc[a] * xn[a] + ns[a] * xs[a] + nec[a] * xn[(a) + 1] + nes[a] * xs[(a) - 1]        \
      + nwc[a] * xn[(a) - 1] + nws[a] * xs[(a) + 1])
 
-/* x = w b over the whole patch; r = b - A x over the owned nodes */
-void mg_down(idx nxo, idx nyo, const double *diag, const double *e, const double *n,
-             const double *ne, const double *nw, const double *w, const double *b,
-             double *x, double *r)
+/* the same with the weights of a regular run (c as in the header) */
+#define REGULAR_AT(a)                                                                    \
+    (c0 * xc[a] + c1 * xc[(a) + 1] + c1 * xc[(a) - 1]                                    \
+     + c2 * xn[a] + c2 * xs[a] + c3 * xn[(a) + 1] + c3 * xs[(a) - 1]                      \
+     + c4 * xn[(a) - 1] + c4 * xs[(a) + 1])
+
+/* BODY(a, AT, w) for every owned node a of row j, with AT = REGULAR_AT and w = w0 over its
+ * runs, STENCIL_AT and wc[a] elsewhere (a BODY that does not use w needs neither) */
+#define FOR_ROW(j, BODY)                                                                 \
+    {                                                                                    \
+        const idx *run = runs + (j) * (2 * K + 1);                                       \
+        idx a = 0;                                                                       \
+        for (idx q = 0; q < run[0]; ++q) {                                               \
+            const idx lo = run[1 + 2 * q], hi = run[2 + 2 * q];                          \
+            for (; a < lo; ++a) BODY(a, STENCIL_AT, wc[a]);                              \
+            for (; a < hi; ++a) BODY(a, REGULAR_AT, w0);                                 \
+        }                                                                                \
+        for (; a < nxo; ++a) BODY(a, STENCIL_AT, wc[a]);                                 \
+    }
+
+#define RUN_ARGS const double *c, const idx *runs, idx K
+/* the runs' weights as locals: a store through y cannot change them */
+#define RUN_CONSTANTS const double c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3], c4 = c[4];
+
+#define APPLY_BODY(a, AT, weight) (yb[a] = AT(a))
+/* y = A x over the owned nodes (y without ring, row length nxo): e = A[(i,j),(i+1,j)],
+ * n = A[(i,j),(i,j+1)], ne = A[(i,j),(i+1,j+1)], nw = A[(i,j),(i-1,j+1)], zero where the
+ * neighbour does not exist; a row's other four entries are its neighbours' forward weights */
+void mg_apply(idx nxo, idx nyo, const double *diag, const double *e, const double *n,
+              const double *ne, const double *nw, RUN_ARGS, const double *x, double *y)
 {
+    RUN_CONSTANTS
+    const idx s = nxo + 2;
+    for (idx j = 0; j < nyo; ++j) {
+        const idx row = (j + 1) * s + 1;
+        STENCIL_ROW_POINTERS(row)
+        const double *d = diag + j * nxo;
+        double *yb = y + j * nxo;
+        FOR_ROW(j, APPLY_BODY)
+    }
+}
+
+#define DOWN_BODY(a, AT, weight) (rc[a] = bc[a] - AT(a))
+/* x = w b over the whole patch; r = b - A x over the owned nodes; w0 the w of the runs */
+void mg_down(idx nxo, idx nyo, const double *diag, const double *e, const double *n,
+             const double *ne, const double *nw, RUN_ARGS, double w0, const double *w,
+             const double *b, double *x, double *r)
+{
+    RUN_CONSTANTS
     const idx s = nxo + 2, total = (nyo + 2) * s;
-    for (idx k = 0; k < total; ++k)
+    for (idx k = 0; k < s; ++k) {                              /* the ring's two rows */
         x[k] = w[k] * b[k];
+        x[total - s + k] = w[total - s + k] * b[total - s + k];
+    }
+    for (idx j = 0; j < nyo; ++j) {
+        const idx row = (j + 1) * s + 1;
+        const double *wc = w + row, *bc = b + row;
+        double *xr = x + row;
+        xr[-1] = wc[-1] * bc[-1];                              /* the ring's two columns */
+        xr[nxo] = wc[nxo] * bc[nxo];
+        const idx *run = runs + j * (2 * K + 1);
+        idx a = 0;
+        for (idx q = 0; q < run[0]; ++q) {
+            const idx lo = run[1 + 2 * q], hi = run[2 + 2 * q];
+            for (; a < lo; ++a) xr[a] = wc[a] * bc[a];
+            for (; a < hi; ++a) xr[a] = w0 * bc[a];
+        }
+        for (; a < nxo; ++a) xr[a] = wc[a] * bc[a];
+    }
     for (idx j = 0; j < nyo; ++j) {
         const idx row = (j + 1) * s + 1;
         STENCIL_ROW_POINTERS(row)
         const double *d = diag + j * nxo, *bc = b + row;
         double *rc = r + row;
-        for (idx a = 0; a < nxo; ++a)
-            rc[a] = bc[a] - STENCIL_AT(a);
+        FOR_ROW(j, DOWN_BODY)
     }
 }
 
+#define POST_BODY(a, AT, weight) (o[a] = xc[a] + (weight) * (bc[a] - AT(a)))
 /* out = x + w (b - A x) over the owned nodes; out has row length out_stride */
 void mg_post(idx nxo, idx nyo, const double *diag, const double *e, const double *n,
-             const double *ne, const double *nw, const double *w, const double *b,
-             const double *x, double *out, idx out_stride)
+             const double *ne, const double *nw, RUN_ARGS, double w0, const double *w,
+             const double *b, const double *x, double *out, idx out_stride)
 {
+    RUN_CONSTANTS
     const idx s = nxo + 2;
     for (idx j = 0; j < nyo; ++j) {
         const idx row = (j + 1) * s + 1;
         STENCIL_ROW_POINTERS(row)
         const double *d = diag + j * nxo, *bc = b + row, *wc = w + row;
         double *o = out + j * out_stride;
-        for (idx a = 0; a < nxo; ++a)
-            o[a] = xc[a] + wc[a] * (bc[a] - STENCIL_AT(a));
+        FOR_ROW(j, POST_BODY)
     }
 }
 

@@ -23,8 +23,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from .assembly import global_indices
-from .operator import ElementBlocks, StencilOperator
-from .stencil import LIBRARY
+from .operator import LIBRARY, ElementBlocks, StencilOperator
 
 # An axis stops coarsening when it would have fewer nodes than MIN_NODES, or a rank would
 # own fewer than MIN_OWNED of them (a DMDA needs at least one a rank).
@@ -216,14 +215,15 @@ class FlowMultigrid:
     multiply; the products are of the assembled matrix A, which ``update`` takes again after
     every rebuild (a fractured scene's coefficients change)."""
 
-    def __init__(self, da, stencil_min_nodes=STENCIL_MIN_NODES, coarse_max_nodes=0):
+    def __init__(self, da, stencil_min_nodes=STENCIL_MIN_NODES, coarse_max_nodes=0,
+                 regular_runs=True):
         self.levels, self.interpolations, _, self.rules = hierarchy(da, coarse_max_nodes)
         self.coarse_operators = [None] * (len(self.levels) - 1)
         # The coarse levels above the coarsest smooth with the stencil of their operator
         # (P^T A P of 9-point A and bilinear P is 9-point again), if compiled and with at
         # least stencil_min_nodes nodes a rank to pay for the shell's Python call; the
         # coarsest is factored and needs only the AIJ matrix.
-        self.stencils = [StencilOperator(level)
+        self.stencils = [StencilOperator(level, regular_runs=regular_runs)
                          if LIBRARY is not None and l > 0
                          and self._large(level, stencil_min_nodes)
                          else None for l, level in enumerate(self.levels[:-1])]

@@ -15,18 +15,57 @@ assembled system are in them by construction: nine products A v_c with the 0/1 v
 the one entry of row r in the column of colour c, exactly). The read-out costs nine
 products and runs whenever the assembled matrix is rebuilt.
 
-The stencil product runs in C (q1_kernel.c, loaded with the coupling loops by stencil.py);
+In a homogeneous region every node has the same nine weights. A node whose nine weights equal
+the most common ones bit for bit is regular, and each row keeps up to RUNS_PER_ROW intervals
+of regular nodes (``runs``), found again where ``add`` changed weights; over them the loop
+reads the common weights instead of the weight planes (16 bytes a node instead of 56), with
+the same products in the same order, so the result is the same to the bit.
+
+The stencil loops run in C (mg_kernel.c, with the multigrid's fused cycle, vcycle.py);
 without the compiled library the caller keeps the AIJ matrix (the numpy version here is the
 tests' reference).
 """
 
+import ctypes
+import sysconfig
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+from mpi4py import MPI
 from petsc4py import PETSc
 
+from pdflow import native
+
 from .assembly import owned_nodes
-from .stencil import LIBRARY
+
+LIBRARY_PATH = Path(__file__).with_name("_mg_kernel" + sysconfig.get_config_var("EXT_SUFFIX"))
+SOURCE_PATH = Path(__file__).with_name("mg_kernel.c")
+
+_n, _p, _d = ctypes.c_ssize_t, ctypes.c_void_p, ctypes.c_double
+_WEIGHTS = [_n, _n] + [_p] * 5 + [_p, _p, _n]        # sizes, diag and planes, c, runs, K
+SIGNATURES = {
+    "mg_apply": (None, _WEIGHTS + [_p, _p]),
+    "mg_down": (None, _WEIGHTS + [_d] + [_p] * 4),
+    "mg_post": (None, _WEIGHTS + [_d] + [_p] * 4 + [_n]),
+    "mg_restrict": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
+    "mg_interpolate": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
+}
+
+
+def load(path=LIBRARY_PATH, source=SOURCE_PATH):
+    """The stencil loops at ``path`` as a native.NativeLibrary (the library, or why not)."""
+    return native.load("compiled stencil loops", path, source, "mg", SIGNATURES)
+
+
+NATIVE = load()
+LIBRARY = NATIVE.library
+
+# A row's intervals of regular nodes: a crack or a side crosses a row a few times; a row
+# with more keeps its longest (the others take the general loop, which is right anywhere).
+RUNS_PER_ROW = 8
+# The common weights are the most frequent among at most this many nodes, evenly spaced.
+SAMPLE_NODES = 4096
 
 # forward neighbours whose weights are stored: east, north, north-east, north-west
 FORWARD = ((1, 0), (0, 1), (1, 1), (-1, 1))
@@ -43,15 +82,64 @@ class ElementBlocks:
     values: np.ndarray
 
 
+class RingExchange:
+    """The halo exchange of a ghosted patch (a level's owned nodes and one ring, as flat
+    arrays of row length nxo + 2): the ring's nodes that other ranks own, from their
+    patches, in place (a PetscSF of the ring alone; DMLocalToLocal copies the whole patch).
+    Nothing moves on one rank; the ring beyond a physical side is never written."""
+
+    def __init__(self, layout):
+        (xs, xe), (ys, ye) = layout.getRanges()
+        nx, ny = layout.getSizes()[:2]
+        widths = [np.asarray(r) for r in layout.getOwnershipRanges()[:2]]
+        starts = [np.concatenate([[0], np.cumsum(w)]) for w in widths]
+        self.shape = (ye - ys + 2, xe - xs + 2)
+        self.sf = None
+        if layout.getComm().getSize() == 1:
+            return
+        gj, gi = np.meshgrid(np.arange(ys - 1, ye + 1), np.arange(xs - 1, xe + 1),
+                             indexing="ij")
+        ring = np.ones(self.shape, dtype=bool)
+        ring[1:-1, 1:-1] = False
+        leaves = np.flatnonzero(ring & (gi >= 0) & (gi < nx) & (gj >= 0) & (gj < ny))
+        gi, gj = gi.ravel()[leaves], gj.ravel()[leaves]
+        px = np.searchsorted(starts[0], gi, side="right") - 1
+        py = np.searchsorted(starts[1], gj, side="right") - 1
+        # DMDA ranks run along x first; the owner's patch has row length its width + 2
+        owner = px + py * len(widths[0])
+        index = (gj - starts[1][py] + 1) * (widths[0][px] + 2) + (gi - starts[0][px] + 1)
+        self.sf = PETSc.SF().create(comm=layout.getComm())
+        self.sf.setGraph(int(np.prod(self.shape)), leaves.astype(PETSc.IntType),
+                         np.stack([owner, index], axis=1).ravel().astype(PETSc.IntType))
+        self.sf.setUp()
+
+    def fill(self, patch):
+        """The ring of ``patch`` (a flat float64 array) from its owners (collective)."""
+        if self.sf is not None:
+            self.sf.bcastBegin(MPI.DOUBLE, patch, patch, MPI.REPLACE)
+            self.sf.bcastEnd(MPI.DOUBLE, patch, patch, MPI.REPLACE)
+
+    def load(self, owned, patch):
+        """``patch`` = the owned values ``owned`` (flat, row-major), then its ring filled."""
+        patch.reshape(self.shape)[1:-1, 1:-1] = owned.reshape(
+            self.shape[0] - 2, self.shape[1] - 2)
+        self.fill(patch)
+
+    def destroy(self):
+        if self.sf is not None:
+            self.sf.destroy()
+
+
 class StencilOperator:
     """y = A x from the stencil weights of an assembled symmetric Q1-pattern matrix A on the
     nodes of ``da`` (dof 1). ``read(A)`` takes the weights (again after A changes);
     ``mult(x, y)`` for global vectors of da's layout; ``as_matrix()`` the same as a PETSc
     (Python shell) matrix."""
 
-    def __init__(self, da, use_compiled=True, share=None):
+    def __init__(self, da, use_compiled=True, share=None, regular_runs=True):
         self.da = da
         self.library = LIBRARY if use_compiled else None
+        self.regular_runs = regular_runs
         self._owner = share is None
         if share is None:
             # One ring of ghost nodes on every side, physical sides included: the loop needs
@@ -60,16 +148,18 @@ class StencilOperator:
                 dim=2, sizes=da.getSizes(), dof=1, stencil_width=1, stencil_type="box",
                 boundary_type=("ghosted", "ghosted"),
                 ownership_ranges=da.getOwnershipRanges(), comm=da.getComm())
-            self.x_local = self.ghosted.createLocalVec()
-            self.x_local.set(0.0)
+            self.ring = RingExchange(self.ghosted)
+            self.x_patch = np.zeros(self.ring.shape).ravel()
         else:
             # another operator's ghosted layout and halo buffer (products run one at a time)
-            self.ghosted, self.x_local = share.ghosted, share.x_local
+            self.ghosted, self.ring, self.x_patch = share.ghosted, share.ring, share.x_patch
         (xs, xe), (ys, ye) = da.getRanges()
         self.owned_shape = (ye - ys, xe - xs)
         self.ghost_shape = (ye - ys + 2, xe - xs + 2)
         self.diag = np.zeros(self.owned_shape)
         self.forward = np.zeros((len(FORWARD),) + self.ghost_shape)
+        self.common = np.zeros(1 + len(FORWARD))      # diag, e, n, ne, nw of a regular node
+        self.runs = np.zeros((self.owned_shape[0], 1 + 2 * RUNS_PER_ROW), dtype=np.intp)
         self._mat = None
 
     # ---- the weights -------------------------------------------------------------------
@@ -96,6 +186,8 @@ class StencilOperator:
         probe.destroy()
         product.destroy()
         self._exchange(forward)
+        self.common[:] = self._most_common_weights()
+        self._find_runs(0, self.owned_shape[0])
 
     def add(self, blocks):
         """Add a change given as ElementBlocks to the weights of this rank's nodes and of
@@ -115,38 +207,90 @@ class StencilOperator:
         for weights, (oi, oj) in zip(self.forward, FORWARD):
             entry = here & (di == oi) & (dj == oj)
             np.add.at(weights, (rows_j[entry], rows_i[entry]), blocks.values[entry])
+        # a weight of ghosted row g enters owned rows g - 1 (its node's) and g (north of it)
+        touched = rows_j[here]
+        if touched.size:
+            self._find_runs(max(int(touched.min()) - 1, 0),
+                            min(int(touched.max()) + 1, self.owned_shape[0]))
+
+    # ---- the regular runs --------------------------------------------------------------
+
+    def _nine_weights(self, rows):
+        """The nine weights of the owned nodes of owned rows ``rows`` (a slice), in the
+        order of the C loop: diag, e, e west, n, n south, ne, ne south-west, nw, nw
+        south-east."""
+        e, n, ne, nw = self.forward
+        nx = self.owned_shape[1]
+        here = slice(rows.start + 1, rows.stop + 1)
+        south = slice(rows.start, rows.stop)
+        centre, west, east = slice(1, nx + 1), slice(0, nx), slice(2, nx + 2)
+        return (self.diag[rows], e[here, centre], e[here, west], n[here, centre],
+                n[south, centre], ne[here, centre], ne[south, west], nw[here, centre],
+                nw[south, east])
+
+    def _most_common_weights(self):
+        """(diag, e, n, ne, nw) most frequent among evenly spaced owned nodes."""
+        e, n, ne, nw = (plane[1:-1, 1:-1] for plane in self.forward)
+        nodes = np.stack([a.ravel() for a in (self.diag, e, n, ne, nw)], axis=1)
+        sample = nodes[::max(1, len(nodes) // SAMPLE_NODES)]
+        if not len(sample):
+            return np.zeros(nodes.shape[1])
+        values, counts = np.unique(sample, axis=0, return_counts=True)
+        return values[np.argmax(counts)]
+
+    def _find_runs(self, start, stop):
+        """The regular runs of owned rows start..stop-1 (nothing regular unless
+        ``regular_runs``)."""
+        rows = slice(start, stop)
+        self.runs[rows] = 0
+        if not self.regular_runs or stop <= start:
+            return
+        d, e, n, ne, nw = self.common
+        regular = np.ones((stop - start, self.owned_shape[1]), dtype=bool)
+        for weights, value in zip(self._nine_weights(rows), (d, e, e, n, n, ne, ne, nw, nw)):
+            regular &= weights == value
+        edges = np.diff(np.pad(regular, ((0, 0), (1, 1))).astype(np.int8), axis=1)
+        for j, row_edges in enumerate(edges, start):
+            lo, hi = np.flatnonzero(row_edges == 1), np.flatnonzero(row_edges == -1)
+            if len(lo) > RUNS_PER_ROW:
+                longest = np.sort(np.argsort(hi - lo, kind="stable")[-RUNS_PER_ROW:])
+                lo, hi = lo[longest], hi[longest]
+            self.runs[j, 0] = len(lo)
+            self.runs[j, 1:1 + 2 * len(lo)] = np.stack([lo, hi], axis=1).ravel()
+
+    def regular_share(self):
+        """The share of owned nodes in regular runs."""
+        lo, hi = self.runs[:, 1::2], self.runs[:, 2::2]       # unused slots hold 0, 0
+        return float(np.sum(hi - lo)) / max(1, self.diag.size)
+
+    def weight_args(self):
+        """The C loops' leading arguments: sizes, diag, the forward planes, c, runs, K."""
+        e, n, ne, nw = self.forward
+        return (self.owned_shape[1], self.owned_shape[0], self.diag.ctypes.data,
+                e.ctypes.data, n.ctypes.data, ne.ctypes.data, nw.ctypes.data,
+                self.common.ctypes.data, self.runs.ctypes.data, RUNS_PER_ROW)
 
     def _exchange(self, forward):
-        """The forward weights over the ghosted patch: a neighbour's backward entries."""
-        plane_global = self.ghosted.createGlobalVec()
-        plane_local = self.ghosted.createLocalVec()
-        for k in range(len(FORWARD)):
-            with plane_global as g:
-                g[:] = forward[k].ravel()
-            plane_local.set(0.0)             # the physical ring stays zero
-            self.ghosted.globalToLocal(plane_global, plane_local)
-            with plane_local as a:
-                self.forward[k] = a.reshape(self.ghost_shape)
-        plane_global.destroy()
-        plane_local.destroy()
+        """The forward weights over the ghosted patch: a neighbour's backward entries (the
+        physical ring stays zero)."""
+        self.forward[...] = 0.0
+        for owned, plane in zip(forward, self.forward):
+            self.ring.load(owned.ravel(), plane.reshape(-1))
 
     # ---- the product ---------------------------------------------------------------------
 
     def mult(self, x, y):
         """y = A x for global vectors (collective: one halo exchange of x)."""
-        self.ghosted.globalToLocal(x, self.x_local)
-        with self.x_local as xl, y as ya:
+        self.ring.load(x.getArray(readonly=True), self.x_patch)
+        with y as ya:
             if self.library is not None:
-                e, n, ne, nw = self.forward
-                self.library.q1_stencil_apply(
-                    self.owned_shape[1], self.owned_shape[0], self.diag.ctypes.data,
-                    e.ctypes.data, n.ctypes.data, ne.ctypes.data, nw.ctypes.data,
-                    xl.ctypes.data, ya.ctypes.data)
+                self.library.mg_apply(*self.weight_args(), self.x_patch.ctypes.data,
+                                      ya.ctypes.data)
             else:
-                ya[:] = self._apply_numpy(xl.reshape(self.ghost_shape)).ravel()
+                ya[:] = self._apply_numpy(self.x_patch.reshape(self.ghost_shape)).ravel()
 
     def _apply_numpy(self, x):
-        """The loop of q1_stencil_apply over whole arrays."""
+        """The loop of mg_apply over whole arrays."""
         ny, nx = self.owned_shape
         centre = (slice(1, ny + 1), slice(1, nx + 1))
 
@@ -174,7 +318,7 @@ class StencilOperator:
         if self._mat is not None:
             self._mat.destroy()
         if self._owner:
-            self.x_local.destroy()
+            self.ring.destroy()
             self.ghosted.destroy()
 
 

@@ -102,33 +102,3 @@ void q1_pressure_force(const q1_box *b, const double *qt, const double *alpha,
     }
 }
 
-/* y = W x for a symmetric 9-point operator on the node grid (pdflow/flow/operator.py),
- * stored as its diagonal over the owned nodes and four forward weights over the ghosted
- * patch: e = W[(i,j),(i+1,j)], n = W[(i,j),(i,j+1)], ne = W[(i,j),(i+1,j+1)],
- * nw = W[(i,j),(i-1,j+1)], zero where the neighbour does not exist.  The other four
- * entries of a row are the forward weights of its neighbours (symmetry).  x and the weight
- * planes are ghosted arrays with one ring on every side (stride = nxo + 2); y and diag
- * cover the owned nxo x nyo nodes.  40 bytes of weights a point instead of the 108 of an
- * AIJ row, contiguous along rows, so the loop vectorises. */
-void q1_stencil_apply(idx nxo, idx nyo, const double *diag, const double *e,
-                      const double *n, const double *ne, const double *nw,
-                      const double *x, double *y)
-{
-    const idx s = nxo + 2;
-    for (idx b = 0; b < nyo; ++b) {
-        const idx row = (b + 1) * s + 1;
-        const double *xc = x + row, *xs = xc - s, *xn = xc + s;
-        const double *ec = e + row, *nc = n + row, *ns = n + row - s;
-        const double *nec = ne + row, *nes = ne + row - s - 1;
-        const double *nwc = nw + row, *nws = nw + row - s + 1;
-        const double *d = diag + b * nxo;
-        double *yb = y + b * nxo;
-        for (idx a = 0; a < nxo; ++a) {
-            yb[a] = d[a] * xc[a]
-                  + ec[a] * xc[a + 1] + ec[a - 1] * xc[a - 1]
-                  + nc[a] * xn[a] + ns[a] * xs[a]
-                  + nec[a] * xn[a + 1] + nes[a] * xs[a - 1]
-                  + nwc[a] * xn[a - 1] + nws[a] * xs[a + 1];
-        }
-    }
-}

@@ -53,8 +53,6 @@ _ELEMENT_LOOP = (None, [ctypes.POINTER(Box)] + [ctypes.c_void_p] * 4)
 SIGNATURES = {
     "q1_divergence": _ELEMENT_LOOP,
     "q1_pressure_force": _ELEMENT_LOOP,
-    # the flow system's stencil product (operator.py), compiled from the same source
-    "q1_stencil_apply": (None, [ctypes.c_ssize_t] * 2 + [ctypes.c_void_p] * 7),
 }
 
 

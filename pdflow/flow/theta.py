@@ -47,10 +47,9 @@ from pdflow import parallel
 from pdflow.errors import InstabilityError
 from pdflow.flow import vcycle
 from pdflow.flow.multigrid import FlowMultigrid
-from pdflow.flow.operator import ElementBlocks, StencilOperator
+from pdflow.flow.operator import LIBRARY, ElementBlocks, StencilOperator
 from pdflow.flow.power import FlowPower
 from pdflow.flow.solver_options import DEFAULTS, PREFIX, option
-from pdflow.flow.stencil import LIBRARY
 from pdflow.flow.volume import BalanceClosure, VolumeLedger
 
 _REASONS = {
@@ -120,8 +119,9 @@ class ThetaStep:
         # CG multiplies by the stencil read out of A (cheaper than the AIJ product) when it
         # is compiled; A stays the preconditioner's matrix.
         self.stencil = self.h_stencil = None
+        runs = option("stencil_regular_runs", DEFAULTS["stencil_regular_runs"])
         if LIBRARY is not None and option("stencil_operator", DEFAULTS["stencil_operator"]):
-            self.stencil = StencilOperator(matrices.da_p)
+            self.stencil = StencilOperator(matrices.da_p, regular_runs=runs)
         # decided before the PC is made: a PC made "mg" and then switched would keep PCMG's
         # use of the operator (a shell) for the factorisation of block Jacobi
         self.pc_type = option("pc_type", DEFAULTS["pc_type"])
@@ -129,7 +129,7 @@ class ThetaStep:
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
                 matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]),
-                option("mg_coarse_max_nodes", DEFAULTS["mg_coarse_max_nodes"]))
+                option("mg_coarse_max_nodes", DEFAULTS["mg_coarse_max_nodes"]), runs)
         self._built_revision = self._scale = None
         self.content_stored = self.content_skeleton = None
         self._jump_pending = False
@@ -427,7 +427,8 @@ class FrozenThetaStep(ThetaStep):
         self.matrices.release_storage()      # before the read-outs: at most two AIJ matrices
         self._read_stencil()
         if self.stencil is not None:
-            self.h_stencil = StencilOperator(matrices.da_p, share=self.stencil)
+            self.h_stencil = StencilOperator(matrices.da_p, share=self.stencil,
+                                             regular_runs=self.stencil.regular_runs)
             self.h_stencil.read(matrices.H)
             self.matrices.release_mobility()
         self.ksp = self._create_ksp()

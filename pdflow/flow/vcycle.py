@@ -12,36 +12,19 @@ keeps, the same options) does the coarse correction. The preconditioner is PCMG'
 cycle with damped Jacobi, to rounding (tests/test_vcycle.py).
 
 Each vector of a level lives on the level stencil's ghosted patch (owned nodes and one
-ring); a halo exchange fills the ring before a loop reads it: b, the residual, the coarse
-correction and the corrected x, four a level and a cycle.
+ring); a halo exchange of the ring alone (operator.RingExchange) fills it before a loop
+reads it: b, the residual, the coarse correction and the corrected x, four a level and a
+cycle.
 """
 
 import atexit
-import ctypes
-import sysconfig
 import weakref
-from pathlib import Path
 
 import numpy as np
 from petsc4py import PETSc
 
-from pdflow import native
-
+from .operator import LIBRARY, RingExchange
 from .solver_options import DEFAULTS, PREFIX, option
-
-LIBRARY_PATH = Path(__file__).with_name("_mg_kernel" + sysconfig.get_config_var("EXT_SUFFIX"))
-SOURCE_PATH = Path(__file__).with_name("mg_kernel.c")
-
-_n, _p = ctypes.c_ssize_t, ctypes.c_void_p
-SIGNATURES = {
-    "mg_down": (None, [_n, _n] + [_p] * 9),
-    "mg_post": (None, [_n, _n] + [_p] * 9 + [_n]),
-    "mg_restrict": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
-    "mg_interpolate": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
-}
-
-NATIVE = native.load("compiled multigrid cycle", LIBRARY_PATH, SOURCE_PATH, "mg", SIGNATURES)
-LIBRARY = NATIVE.library
 
 # The level options under which the fused cycle is PCMG's (solver_options.DEFAULTS); any
 # other smoother or cycle is left to PCMG.
@@ -81,21 +64,22 @@ def _address(array, offset=0):
 
 
 class _Patch:
-    """A level's local vectors on its ghosted layout: numpy arrays that PETSc Vecs wrap (no
-    Vec array is held borrowed across calls, which would outlive the Vec at exit)."""
+    """A level's vectors on its ghosted patch (flat numpy arrays) and the exchange that
+    fills their ring (operator.RingExchange)."""
 
-    def __init__(self, layout, names):
-        (xs, xe), (ys, ye) = layout.getRanges()
-        self.layout, self.nxo, self.nyo = layout, xe - xs, ye - ys
+    def __init__(self, ring, names):
+        self.ring = ring
+        self.nyo, self.nxo = ring.shape[0] - 2, ring.shape[1] - 2
         self.s = self.nxo + 2
-        size = (self.nyo + 2) * self.s
-        self.arrays = {name: np.zeros(size) for name in names}
-        self.vecs = {name: PETSc.Vec().createWithArray(array, comm=PETSc.COMM_SELF)
-                     for name, array in self.arrays.items()}
+        self.arrays = {name: np.zeros(ring.shape).ravel() for name in names}
 
     def exchange(self, name):
         """Fill the ring of vector ``name`` from the neighbours' owned nodes."""
-        self.layout.localToLocal(self.vecs[name], self.vecs[name])
+        self.ring.fill(self.arrays[name])
+
+    def load(self, name, vec):
+        """Vector ``name`` = the global Vec ``vec``, ring included."""
+        self.ring.load(vec.getArray(readonly=True), self.arrays[name])
 
     def interior(self, name):
         """(address of the first owned node of ``name``, row length)."""
@@ -103,10 +87,6 @@ class _Patch:
 
     def address(self, name):
         return _address(self.arrays[name])
-
-    def destroy(self):
-        for vec in self.vecs.values():
-            vec.destroy()
 
 
 def restriction_rule(rule, fine_start, coarse_range):
@@ -216,12 +196,14 @@ class FusedVCycle:
         while fused[-1] - 1 in stencils and fused[-1] - 1 > 1:
             fused.append(fused[-1] - 1)
         self.stencils = [stencils[l] for l in fused]
-        self.patches = [_Patch(s.ghosted, ("b", "x", "r", "w")) for s in self.stencils]
+        self.patches = [_Patch(s.ring, ("b", "x", "r", "w")) for s in self.stencils]
         self.transfers = [_Transfer(multigrid.rules[l - 1], levels[l], levels[l - 1])
                           for l in fused]
         self.top = fused[-1] - 1                         # the inner PCMG's finest level
-        self.inner_layout = ghosted_layout(levels[self.top])
-        self.inner_patch = _Patch(self.inner_layout, ("x",))
+        layout = ghosted_layout(levels[self.top])
+        self.inner_ring = RingExchange(layout)
+        layout.destroy()
+        self.inner_patch = _Patch(self.inner_ring, ("x",))
         self.inner_b = levels[self.top].createGlobalVec()
         self.inner_x = self.inner_b.duplicate()
         self.inner = PETSc.PC().create(comm=levels[0].getComm())
@@ -233,7 +215,7 @@ class FusedVCycle:
         for level in range(1, self.top + 1):
             self.inner.getMGSmoother(level).setFromOptions()
         self.multigrid = multigrid
-        self._w_global = [s.ghosted.createGlobalVec() for s in self.stencils]
+        self._w_common = [0.0] * len(self.stencils)
 
     def levels(self):
         """How many levels are fused (the rest are the inner PCMG's)."""
@@ -243,40 +225,35 @@ class FusedVCycle:
 
     def setUp(self, pc):
         """After the operator changed: the smoothers' omega / diag, the inner PCMG."""
-        for stencil, patch, w in zip(self.stencils, self.patches, self._w_global):
-            with w as values:
-                values[:] = self.omega * (1.0 / stencil.diag.ravel())
-            patch.layout.globalToLocal(w, patch.vecs["w"])
+        for level, (stencil, patch) in enumerate(zip(self.stencils, self.patches)):
+            patch.ring.load(self.omega * (1.0 / stencil.diag.ravel()), patch.arrays["w"])
+            # the regular nodes' w, by the same operations as theirs (the same bits)
+            self._w_common[level] = float((self.omega * (1.0 / stencil.common[:1]))[0])
         self.inner.setUp()
 
     def apply(self, pc, b, y):
         """y = one V-cycle applied to b (collective)."""
         patch = self.patches[0]
-        patch.layout.globalToLocal(b, patch.vecs["b"])
+        patch.load("b", b)
         with y as out:
             self._cycle(0, _address(out), patch.nxo)
 
     # ---- the cycle ---------------------------------------------------------------------
 
-    def _weights(self, level):
-        stencil = self.stencils[level]
-        e, n, ne, nw = stencil.forward
-        return [_address(a) for a in (stencil.diag, e, n, ne, nw)]
-
     def _cycle(self, level, out, out_stride):
         """The V-cycle from ``level`` (0: the finest) down, its b in the patch: x left at
         ``out`` (row length ``out_stride``)."""
         patch, transfer = self.patches[level], self.transfers[level]
-        weights = self._weights(level)
-        LIBRARY.mg_down(patch.nxo, patch.nyo, *weights, patch.address("w"),
-                        patch.address("b"), patch.address("x"), patch.address("r"))
+        weights, w_common = self.stencils[level].weight_args(), self._w_common[level]
+        LIBRARY.mg_down(*weights, w_common, patch.address("w"), patch.address("b"),
+                        patch.address("x"), patch.address("r"))
         patch.exchange("r")
         coarse = self._coarse_correction(level, transfer, patch)
         LIBRARY.mg_interpolate(patch.nxo, patch.nyo, *transfer.interpolate_args, *coarse,
                                *patch.interior("x"))
         patch.exchange("x")
-        LIBRARY.mg_post(patch.nxo, patch.nyo, *weights, patch.address("w"),
-                        patch.address("b"), patch.address("x"), out, out_stride)
+        LIBRARY.mg_post(*weights, w_common, patch.address("w"), patch.address("b"),
+                        patch.address("x"), out, out_stride)
 
     def _coarse_correction(self, level, transfer, patch):
         """Restrict the level's residual, cycle on the coarse level (fused or the inner
@@ -293,7 +270,7 @@ class FusedVCycle:
             LIBRARY.mg_restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
                                 patch.address("r"), patch.s, _address(values), transfer.nxc)
         self.inner.apply(self.inner_b, self.inner_x)
-        self.inner_layout.globalToLocal(self.inner_x, self.inner_patch.vecs["x"])
+        self.inner_patch.load("x", self.inner_x)
         return self.inner_patch.address("x"), self.inner_patch.s
 
     def release(self):
@@ -304,7 +281,6 @@ class FusedVCycle:
             _detach(held)
             held.destroy()
         self.inner.destroy()
-        for patch in self.patches + [self.inner_patch]:
-            patch.destroy()
-        for obj in self._w_global + [self.inner_b, self.inner_x, self.inner_layout]:
+        self.inner_ring.destroy()
+        for obj in (self.inner_b, self.inner_x):
             obj.destroy()

@@ -15,11 +15,12 @@ shows the same answer.
     python scripts/bench_cases.py [--dx 0.005] [--t-end 1e-4] [--ranks 2]
         [--cases dry saturated injection] [--against /path/to/other/checkout]
         [--against-options "PETSc options of the other run"]
-        [-o pdflow-out/bench-cases] [PETSc options after --]
+        [--repeats 1] [-o pdflow-out/bench-cases] [PETSc options after --]
 """
 
 import argparse
 import json
+import statistics
 import os
 import subprocess
 import sys
@@ -63,6 +64,14 @@ def per_step(summary):
     return found
 
 
+def median(timings):
+    """Each time's median over repeated runs; the crack and the iterations are the first
+    run's (the runs are the same computation)."""
+    first = timings[0]
+    return {key: first[key] if key in ("crack", "iterations")
+            else statistics.median(t[key] for t in timings) for key in first}
+
+
 def row(label, timing):
     its = "-" if timing["iterations"] is None else f"{timing['iterations']:.2f}"
     return (f"| {label} | " + " | ".join(f"{timing[s]:.2f}" for s in STAGES) +
@@ -80,6 +89,8 @@ def main():
                         help="another pdflow source tree, timed beside this one")
     parser.add_argument("--against-options", default="",
                         help="PETSc options added to the other run")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="runs a case and tree (taking turns); the table gives medians")
     parser.add_argument("-o", "--output", type=Path, default=Path("pdflow-out/bench-cases"))
     args, extra = parser.parse_known_args()
     extra = [e for e in extra if e != "--"]
@@ -93,10 +104,14 @@ def main():
     print("| case, tree | " + " | ".join(STAGES) + " | flow / PD | CG its | wall [s] | crack [m] |")
     print("|---" * (len(STAGES) + 5) + "|")
     for case in args.cases:
-        timings = {}
-        for label, tree, options in runs:
-            out = args.output / f"{case}-{label}"
-            timings[label] = per_step(run(tree, out.resolve(), SCENES[case], args, options))
+        repeated = {label: [] for label, _, _ in runs}
+        for repeat in range(args.repeats):
+            for label, tree, options in runs:
+                out = args.output / f"{case}-{label}-{repeat}"
+                repeated[label].append(per_step(run(tree, out.resolve(), SCENES[case], args,
+                                                    options)))
+        timings = {label: median(found) for label, found in repeated.items()}
+        for label in timings:
             print(row(f"{case}, {label}", timings[label]), flush=True)
         if len(timings) == 2:
             print(f"| {case}: wall against / this | {timings['against']['wall'] / timings['this']['wall']:.2f} |")

@@ -209,18 +209,18 @@ FRACTURED = ["forerunning-saturated", "--set", "grid.dx=0.01", "--set", "time.dt
 def test_fractured_flow_under_multigrid_and_without_the_stencil(pdflow, tmp_path):
     # Damage changes the flow coefficients every 10 steps: the stencil weights and the
     # multigrid's coarse operators are read again from each rebuilt matrix. Same bonds
-    # broken, same fields as the default solver; multigrid's iterations rank-independent.
+    # broken, same fields under the scene's multigrid as under block Jacobi; multigrid's
+    # iterations rank-independent.
     from pdflow.io.fields import read_field
-    runs = {"default -n 1": (1, []), "mg -n 1": (1, ["-flow_pc_type", "mg"]),
-            "mg -n 3": (3, ["-flow_pc_type", "mg"]),
-            "assembled -n 2": (2, ["-flow_stencil_operator", "false"])}
+    runs = {"bjacobi -n 1": (1, ["-flow_pc_type", "bjacobi"]), "mg -n 1": (1, []),
+            "mg -n 3": (3, []), "assembled -n 2": (2, ["-flow_stencil_operator", "false"])}
     results = {}
     for name, (ranks, options) in runs.items():
         out = tmp_path / name.replace(" ", "_")
         result = pdflow(["run", *FRACTURED, "-o", out, *options], ranks=ranks)
         assert result.returncode == 0, result.stderr
         results[name] = (out, read_summary(out)["flow_solver"], read_history(out))
-    reference_out, solver, reference = results["default -n 1"]
+    reference_out, solver, reference = results["bjacobi -n 1"]
     assert solver["operator"] == "stencil" and solver["pc_type"] == "bjacobi"
     assert reference["broken_bonds"][-1] > 0                 # the crack grew
     for name, (out, solver, history) in results.items():
@@ -234,6 +234,7 @@ def test_fractured_flow_under_multigrid_and_without_the_stencil(pdflow, tmp_path
                   f"{difference:.1e}")
             assert difference < 1e-9, (name, field)
     assert results["assembled -n 2"][1]["operator"] == "assembled"
+    assert results["mg -n 1"][1]["pc_type"] == "mg"                    # the scene's choice
     assert results["mg -n 1"][1]["iterations_total"] == results["mg -n 3"][1]["iterations_total"]
 
 

@@ -190,7 +190,7 @@ def test_saturated_fracture_restarts_bit_for_bit_with_its_flow_matrices(pdflow, 
     reads the crack opening from the solid's halo: all of it must come back exactly, and
     so must what the solver reads out of the rebuilt matrix (stencil weights, and the
     multigrid's coarse operators)."""
-    args = ["forerunning-saturated", "--set", f"flow.preconditioner={preconditioner}",
+    args = ["forerunning-saturated", "--set", f"flow.solver.pc_type={preconditioner}",
             "--set", "grid.dx=0.005", "--set", "time.dt=auto",
             "--set", "time.t_end=1e-4", "--set", "output.times=[5e-5,1e-4]",
             "--set", "output.damage_map_times=[]", "--set", "output.pressure_map_times=[]",

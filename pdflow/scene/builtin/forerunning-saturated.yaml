@@ -19,7 +19,8 @@ flow:                                       # Table 2
   viscosity: 1.0e-3                         # Pa s
   theta: 0.5                                # stated
   coupling: fe
-  solver: {ksp_rtol: 1.0e-7}  # the loosest that keeps the crack history (scripts/rtol_study.py)
+  solver: {pc_type: mg,   # faster than block Jacobi here, same crack history (docs/performance.md)
+           ksp_rtol: 1.0e-7}  # the loosest that keeps the crack history (scripts/rtol_study.py)
   boundaries: {left: impermeable, right: drained, bottom: drained, top: drained}  # reconstruction
 fracture:
   G_c: 1.0                                  # J/m^2 (Table 2)

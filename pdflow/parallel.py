@@ -1,4 +1,5 @@
-"""Reductions over the ranks of a run: how a rank's share of a result becomes the result.
+"""Reductions over the ranks of a run: how a rank's share of a result becomes the result
+(and the one halo exchange done on numpy arrays, ``broadcast_to_leaves``).
 
 Physics modules compute on a rank's owned points and know nothing of MPI; observers, the
 health check and the build step bring the shares together through these functions, so a
@@ -76,3 +77,11 @@ def world():
 def on_root(comm):
     """True on the rank that writes files and prints (rank 0)."""
     return comm.rank == 0
+
+
+def broadcast_to_leaves(sf, array):
+    """Each root's value onto its leaves, in place in one float64 array: the star forest
+    ``sf`` maps ghost entries (leaves) to the owned entries (roots) of the same array on
+    their owners. Collective over sf's ranks."""
+    sf.bcastBegin(MPI.DOUBLE, array, array, MPI.REPLACE)
+    sf.bcastEnd(MPI.DOUBLE, array, array, MPI.REPLACE)

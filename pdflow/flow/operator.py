@@ -32,10 +32,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 
-from pdflow import native
+from pdflow import native, parallel
 
 from .assembly import owned_nodes
 
@@ -116,8 +115,7 @@ class RingExchange:
     def fill(self, patch):
         """The ring of ``patch`` (a flat float64 array) from its owners (collective)."""
         if self.sf is not None:
-            self.sf.bcastBegin(MPI.DOUBLE, patch, patch, MPI.REPLACE)
-            self.sf.bcastEnd(MPI.DOUBLE, patch, patch, MPI.REPLACE)
+            parallel.broadcast_to_leaves(self.sf, patch)
 
     def load(self, owned, patch):
         """``patch`` = the owned values ``owned`` (flat, row-major), then its ring filled."""

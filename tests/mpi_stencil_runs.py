@@ -11,7 +11,10 @@ systems and the comparison is repeated. Writes, per layout and state, the share 
 nodes on the finest level (with and without runs), the largest absolute difference of each
 kind of result (the runs compute the same products in the same order: zero) and the two
 iteration counts to OUT.json, and the difference the finest product shows when the runs'
-diagonal weight is changed by PERTURBATION of itself (the runs are read: not zero).
+diagonal weight is changed by PERTURBATION of itself (the runs are read: not zero). Also,
+for every layout of the ranks (two-dimensional ones too), the largest difference between a
+patch filled by the ring exchange (operator.RingExchange) and by the DMDA's global-to-local
+scatter.
 """
 
 import json
@@ -21,8 +24,9 @@ import numpy as np
 from petsc4py import PETSc
 
 from mpi_flow_diffusion import create_dmdas  # noqa: E402
+from pdflow import parallel  # noqa: E402
 from pdflow.flow.assembly import FlowMatrices, owned_element_ranges, side_nodes  # noqa: E402
-from pdflow.flow.operator import LIBRARY  # noqa: E402
+from pdflow.flow.operator import LIBRARY, RingExchange  # noqa: E402
 from pdflow.flow.theta import ThetaStep  # noqa: E402
 
 SIZES = (121, 61)
@@ -126,10 +130,35 @@ def shares(comm, step):
     return comm.allreduce(stencil.regular_share() * stencil.diag.size) / nodes
 
 
+def layouts(size):
+    """Every (px, py) with px py = size."""
+    return [(px, size // px) for px in range(1, size + 1) if size % px == 0]
+
+
+def ring_difference(layout):
+    """Largest difference of the ring exchange's patch and DMDA's local vector, 23 x 17."""
+    da = PETSc.DMDA().create(dim=2, sizes=(23, 17), dof=1, stencil_width=1,
+                             stencil_type="box", boundary_type=("ghosted", "ghosted"),
+                             proc_sizes=layout)
+    x = da.createGlobalVec()
+    x.setArray(np.random.default_rng(PETSc.COMM_WORLD.getRank()).random(x.getLocalSize()))
+    local = da.createLocalVec()
+    local.set(0.0)
+    da.globalToLocal(x, local)
+    ring = RingExchange(da)
+    patch = np.zeros(ring.shape).ravel()
+    ring.load(x.getArray(readonly=True), patch)
+    difference = float(np.abs(patch - local.getArray()).max())
+    for obj in (ring, x, local, da):
+        obj.destroy()
+    return parallel.largest(PETSc.COMM_WORLD.tompi4py(), difference)
+
+
 def main(out):
     comm = PETSc.COMM_WORLD.tompi4py()
     size = comm.Get_size()
-    report = {"size": size, "compiled": LIBRARY is not None, "results": {}}
+    report = {"size": size, "compiled": LIBRARY is not None, "results": {},
+              "ring": {f"{px}x{py}": ring_difference((px, py)) for px, py in layouts(size)}}
     if LIBRARY is not None:
         for layout in ((size, 1), (1, size)):
             systems = [build(layout, runs) for runs in (True, False)]

@@ -3,7 +3,9 @@
 tests/mpi_stencil_runs.py builds a homogeneous flow system with a crack twice under the
 fused multigrid, with and without ``-flow_stencil_regular_runs``, and compares every level's
 stencil product, the preconditioner's apply and a CG solve, before and after the crack grows
-by the incremental update (which must find the runs of the rows it changed again).
+by the incremental update (which must find the runs of the rows it changed again); and the
+ring exchange fills a patch as the DMDA's scatter does on every layout of the ranks (4 ranks:
+2 x 2, where a ring's corners come from the diagonal neighbour).
 """
 
 import pathlib
@@ -30,6 +32,14 @@ def runs_report(tmp_path_factory):
         assert len(found["results"]) == len(STATES) * (1 if n == 1 else 2)
         return found
     return report
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+def test_the_ring_exchange_fills_the_patch_as_the_dmda_does(runs_report, n):
+    ring = runs_report(n)["ring"]
+    assert len(ring) == {1: 1, 2: 2, 3: 2, 4: 3}[n]
+    assert all(difference == 0.0 for difference in ring.values()), ring
 
 
 @pytest.mark.mpi

@@ -81,6 +81,15 @@ class ElementBlocks:
     values: np.ndarray
 
 
+def ghosted_layout(da):
+    """A DMDA of da's nodes and ownership with one ghost ring on every side, physical sides
+    included (left zero there): the loops need no bounds tests (weights toward a missing
+    neighbour are zero, and so is x there)."""
+    return PETSc.DMDA().create(dim=2, sizes=da.getSizes(), dof=1, stencil_width=1,
+                               stencil_type="box", boundary_type=("ghosted", "ghosted"),
+                               ownership_ranges=da.getOwnershipRanges(), comm=da.getComm())
+
+
 class RingExchange:
     """The halo exchange of a ghosted patch (a level's owned nodes and one ring, as flat
     arrays of row length nxo + 2): the ring's nodes that other ranks own, from their
@@ -140,12 +149,7 @@ class StencilOperator:
         self.regular_runs = regular_runs
         self._owner = share is None
         if share is None:
-            # One ring of ghost nodes on every side, physical sides included: the loop needs
-            # no bounds tests (weights toward a missing neighbour are zero; x there is zero).
-            self.ghosted = PETSc.DMDA().create(
-                dim=2, sizes=da.getSizes(), dof=1, stencil_width=1, stencil_type="box",
-                boundary_type=("ghosted", "ghosted"),
-                ownership_ranges=da.getOwnershipRanges(), comm=da.getComm())
+            self.ghosted = ghosted_layout(da)
             self.ring = RingExchange(self.ghosted)
             self.x_patch = np.zeros(self.ring.shape).ravel()
         else:

@@ -19,8 +19,8 @@ the side read du as the mirror image (the side's signs) and pass no flow-row val
 force they put on those corners is folded back onto the images: exactly the folding of
 the assembled matrix, so the two agree to round-off (tests/test_flow_assembly.py).
 
-The loops run in plain C (q1_kernel.c, built by setup.py, loaded by pdflow.native with the
-flow system's stencil product of operator.py); without the library (``LIBRARY`` None,
+The loops run in plain C (q1_kernel.c, built by setup.py, loaded by pdflow.native; the flow
+system's stencil loops are mg_kernel.c's, operator.py); without the library (``LIBRARY`` None,
 ``NATIVE.reason`` says why) the numpy version here runs, with the same results to round-off.
 """
 

@@ -23,7 +23,7 @@ import weakref
 import numpy as np
 from petsc4py import PETSc
 
-from .operator import LIBRARY, RingExchange
+from .operator import LIBRARY, RingExchange, ghosted_layout
 from .solver_options import DEFAULTS, PREFIX, option
 
 # The level options under which the fused cycle is PCMG's (solver_options.DEFAULTS); any
@@ -49,14 +49,6 @@ def fusable(multigrid, fine):
 def damping():
     """The Richardson scale of the level smoothers (omega of x += omega D^-1 r)."""
     return float(option("mg_levels_ksp_richardson_scale", "1.0"))
-
-
-def ghosted_layout(da):
-    """A DMDA of da's nodes and ownership with one ghost ring on every side, physical sides
-    included (left zero there), as StencilOperator's."""
-    return PETSc.DMDA().create(dim=2, sizes=da.getSizes(), dof=1, stencil_width=1,
-                               stencil_type="box", boundary_type=("ghosted", "ghosted"),
-                               ownership_ranges=da.getOwnershipRanges(), comm=da.getComm())
 
 
 def _address(array, offset=0):

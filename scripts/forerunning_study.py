@@ -106,9 +106,12 @@ VARIANTS = {
 }
 CONVERGENCE_COLUMNS = ("variant", "case", "dx", "dt", "m_r", "crack_0.5ms", "crack_1ms",
                        "front_0.5ms", "front_1ms", "events")
-COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status", "crack_0.3ms",
-           "crack_0.6ms", "crack_1ms", "front_0.3ms", "front_0.6ms", "front_1ms", "events", "edge_damage",
-           "mean_tip_speed", "max_pressure_ahead", "wall_time")
+COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status") + \
+    tuple(f"{m}_{t * 1e3:g}ms" for m in ("crack", "front") for t in TIMES) + \
+    ("events", "edge_damage", "joins", "largest_jump", "first_event_time", "first_event_ahead",
+     "mean_tip_speed", "max_pressure_ahead", "wall_time")
+#: the saturated / dry measures the claim "saturated further" is judged on
+RATIOS = ("crack_1ms", "crack_0.5ms", "front_1ms", "front_0.5ms")
 
 
 def coarse(dx, case):
@@ -180,21 +183,117 @@ def measure(variant, case, run, summary, dx, factor):
         label = f"{t * 1e3:g}ms"
         row[f"crack_{label}"] = value_at(h["time"], h["crack_length"], t)
         row[f"front_{label}"] = value_at(h["time"], h["damage_front"], t)
+    row.update(event_measures(h, results["forerunning_events"]))
     row.update(events=len(results["forerunning_events"]), edge_damage=len(results["edge_damage"]),
                mean_tip_speed=results["mean_tip_speed"], wall_time=summary["wall_time"],
                max_pressure_ahead=pressure_ahead(run, summary) if case != "dry" else None)
     return row
 
 
+def event_measures(h, events):
+    """The first forerunning event's time and distance ahead of the tip, how many zones
+    joined the main crack, and the largest jump of the main crack at a join (its length at
+    the first history row after the join less the row before)."""
+    t, crack = np.asarray(h["time"]), np.asarray(h["crack_length"])
+    jumps = []
+    for event in events:
+        k = int(np.searchsorted(t, event.get("joined_at") or np.inf))
+        if 0 < k < t.size:
+            jumps.append(float(crack[k] - crack[k - 1]))
+    first = events[0] if events else {}
+    return {"first_event_time": first.get("time"), "first_event_ahead": first.get("distance_ahead"),
+            "joins": len(jumps), "largest_jump": max(jumps) if jumps else None}
+
+
 def claim(rows):
-    """(saturated / dry crack length and damage front at 1 ms, whether saturated is further)."""
+    """Saturated / dry of each of RATIOS (length_ratio and front_ratio: at 1 ms) and whether
+    the saturated crack is further at 1 ms."""
     by_case = {r["case"]: r for r in rows}
     dry, wet = by_case.get("dry"), by_case.get("saturated")
     if not dry or not wet or "crack_1ms" not in dry or "crack_1ms" not in wet:
         return None
-    ratio = wet["crack_1ms"] / dry["crack_1ms"] if dry["crack_1ms"] else float("nan")
-    front = wet["front_1ms"] / dry["front_1ms"] if dry["front_1ms"] else float("nan")
-    return {"length_ratio": ratio, "front_ratio": front, "holds": bool(ratio > 1.0)}
+    ratios = {m: wet[m] / dry[m] if dry[m] else float("nan") for m in RATIOS}
+    return dict(ratios, length_ratio=ratios["crack_1ms"], front_ratio=ratios["front_1ms"],
+                holds=bool(ratios["crack_1ms"] > 1.0))
+
+
+def grid_verdicts(ratios):
+    """Per variant and measure of RATIOS: the ratio at every (dx, dt factor), the Richardson
+    estimate of the three finest grids at the first dt factor, the finest grid's dt spread
+    and the verdict on "saturated further" (pdflow.analysis.grid_convergence)."""
+    from pdflow.analysis.grid_convergence import richardson, verdict
+    out = []
+    for variant in dict.fromkeys(v for v, _, _ in ratios):
+        found = {(dx, f): c for (v, dx, f), c in ratios.items() if v == variant and c}
+        grids = sorted({dx for dx, _ in found}, reverse=True)
+        factors = list(dict.fromkeys(f for _, f in found))
+        if not grids:
+            continue
+        for measure in RATIOS:
+            by = {key: c[measure] for key, c in found.items()}
+            main = [dx for dx in grids if (dx, factors[0]) in by]
+            estimate = richardson(main[-3:], [by[(dx, factors[0])] for dx in main[-3:]]) \
+                if len(main) >= 3 else None
+            finest = [by[(grids[-1], f)] for f in factors if (grids[-1], f) in by]
+            out.append({"variant": variant, "measure": measure, "grids": grids,
+                        "factors": factors, "values": by, "estimate": estimate,
+                        "verdict": verdict(finest, estimate)})
+    return out
+
+
+def verdict_markdown(verdicts):
+    lines = ["| variant | saturated / dry | ratio at dx [mm] (dt auto / spread over dt) | "
+             "order | Richardson limit +- GCI | verdict on \"saturated further\" |",
+             "|---|---|---|---|---|---|"]
+    for v in verdicts:
+        cells = []
+        for dx in v["grids"]:
+            at = [v["values"][(dx, f)] for f in v["factors"] if (dx, f) in v["values"]]
+            spread = f" [{min(at):.3f}, {max(at):.3f}]" if len(at) > 1 else ""
+            cells.append(f"{dx * 1e3:.3g}: {cell(at[0], '.3f')}{spread}")
+        e = v["estimate"]
+        lines.append(f"| {v['variant']} | {v['measure'].replace('_', ' at ')} | "
+                     f"{'; '.join(cells)} | {'-' if e is None else format(e.order, '.2f')} | "
+                     f"{'not converged' if e is None else f'{e.limit:.3f} +- {e.gci:.3f}'} | "
+                     f"{v['verdict']} |")
+    return "\n".join(lines)
+
+
+def event_markdown(rows):
+    lines = ["| variant | case | dx [mm] | dt x | events | joins | largest jump [mm] | "
+             "first event [us] | its distance ahead [mm] |", "|---" * 9 + "|"]
+    for r in rows:
+        if r["status"] == "done":
+            lines.append(f"| {r['variant']} | {r['case']} | {r['dx'] * 1e3:.3g} | "
+                         f"{r['dt_factor']:g} | {r['events']} | {r['joins']} | "
+                         f"{scaled(r['largest_jump'], 1e3)} | "
+                         f"{scaled(r['first_event_time'], 1e6)} | "
+                         f"{scaled(r['first_event_ahead'], 1e3)} |")
+    return "\n".join(lines)
+
+
+def scaled(value, factor):
+    return "-" if value is None else format(value * factor, ".3g")
+
+
+def compare_with(path, rows, measures=("crack_0.5ms", "crack_1ms")):
+    """The study's finished rows against those of a stored convergence table with the same
+    variant, case, dx and dt: a markdown table and the largest relative difference."""
+    with open(path, newline="") as f:
+        stored = list(csv.DictReader(f))
+    heads = " | ".join(f"{m} stored / now [m]" for m in measures)
+    lines = [f"| variant | case | dx [mm] | {heads} |", "|---|---|---|" + "---|" * len(measures)]
+    worst = 0.0
+    for r in (r for r in rows if r["status"] == "done"):
+        for old in stored:
+            if (old["variant"], old["case"]) == (r["variant"], r["case"]) and \
+                    np.isclose(float(old["dx"]), r["dx"], rtol=1e-9) and \
+                    np.isclose(float(old["dt"]), r["dt"], rtol=1e-9):
+                pairs = [(float(old[m]), r[m]) for m in measures]
+                worst = max([worst] + [abs(b - a) / abs(a) for a, b in pairs if a])
+                lines.append(f"| {r['variant']} | {r['case']} | {r['dx'] * 1e3:.3g} | " +
+                             " | ".join(f"{a:.4g} / {b:.4g}" for a, b in pairs) + " |")
+    return "\n".join(lines), worst
 
 
 def cell(value, fmt):
@@ -303,6 +402,10 @@ def main():
     parser.add_argument("--cases", nargs="*", default=[case for case, _ in CASES],
                         help="the cases to run (the claim needs dry and saturated)")
     parser.add_argument("--data", help="also write the convergence table here")
+    parser.add_argument("--compare", metavar="CSV",
+                        help="compare the finished runs with a stored convergence table "
+                             "(same variant, case, dx and dt) and report the largest "
+                             "relative difference of the crack at 0.5 and 1 ms")
     parser.add_argument("--read-only", action="store_true",
                         help="read the finished runs, run nothing (tables of what exists)")
     parser.add_argument("--list", action="store_true",
@@ -360,6 +463,12 @@ def main():
     if len(args.dx) > 1:
         plot_ratios(outdir / "ratio_vs_dx.png", ratios)
     text = markdown(rows, claims)
+    if len(args.dx) > 1:
+        text += "\n\n" + verdict_markdown(grid_verdicts(ratios))
+    text += "\n\n" + event_markdown(rows)
+    if args.compare:
+        table, worst = compare_with(args.compare, rows)
+        text += f"\n\nAgainst {args.compare}: largest relative difference {worst:.3g}\n\n{table}"
     (outdir / "study.md").write_text(text + "\n")
     print(text)
     return 0

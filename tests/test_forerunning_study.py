@@ -1,0 +1,78 @@
+"""The forerunning study's measures (scripts/forerunning_study.py) on made-up runs whose
+answers are known: the jump at a join, the grid verdicts and the comparison with a stored
+table."""
+
+import csv
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "forerunning_study.py"
+
+
+@pytest.fixture(scope="module")
+def study():
+    spec = importlib.util.spec_from_file_location("forerunning_study", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_join_is_measured_as_the_cracks_step_across_it(study):
+    history = {"time": [0.0, 1e-4, 2e-4, 3e-4, 4e-4],
+               "crack_length": [0.05, 0.10, 0.12, 0.31, 0.33]}
+    events = [{"time": 1.5e-4, "distance_ahead": 0.07, "joined_at": 2.5e-4},
+              {"time": 3.5e-4, "distance_ahead": 0.02, "joined_at": None}]
+    m = study.event_measures(history, events)
+    assert m["largest_jump"] == pytest.approx(0.19)
+    assert (m["joins"], m["first_event_time"], m["first_event_ahead"]) == (1, 1.5e-4, 0.07)
+
+
+def test_no_events_give_no_jump(study):
+    m = study.event_measures({"time": [0.0, 1e-4], "crack_length": [0.05, 0.1]}, [])
+    assert (m["joins"], m["largest_jump"], m["first_event_time"]) == (0, None, None)
+
+
+def _claims(ratio):
+    """The same saturated / dry ratio for every measure the study judges."""
+    return {m: ratio for m in ("crack_1ms", "crack_0.5ms", "front_1ms", "front_0.5ms")}
+
+
+def _law(h):
+    return 1.4 - 0.1 * (h / 0.005) ** 2
+
+
+def test_grid_verdicts_extrapolate_the_three_finest_grids(study):
+    grids = (0.005, 1 / 300, 1 / 400, 1 / 600)
+    ratios = {("v", dx, 1.0): _claims(_law(dx)) for dx in grids}
+    ratios[("v", grids[0], 1.0)] = _claims(0.2)            # the coarsest grid is not used
+    ratios[("v", grids[-1], 0.5)] = _claims(_law(grids[-1]) + 0.01)
+    first, *others = study.grid_verdicts(ratios)
+    assert len(others) == 3                                  # the other three measures
+    assert first["estimate"].order == pytest.approx(2.0, rel=1e-9)
+    assert first["estimate"].limit == pytest.approx(1.4, abs=1e-12)
+    assert first["verdict"] == "holds"
+
+
+def test_a_grid_verdict_is_not_settled_when_dt_moves_the_finest_ratio_across_one(study):
+    grids = (1 / 300, 1 / 400, 1 / 600)
+    ratios = {("v", dx, 1.0): _claims(1.1 - 10 * dx ** 2) for dx in grids}
+    ratios[("v", grids[-1], 0.5)] = _claims(0.95)
+    assert {v["verdict"] for v in study.grid_verdicts(ratios)} == {"not settled"}
+
+
+def test_compare_reports_the_largest_relative_difference(study, tmp_path):
+    path = tmp_path / "stored.csv"
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=study.CONVERGENCE_COLUMNS)
+        writer.writeheader()
+        writer.writerow({"variant": "default", "case": "dry", "dx": 0.005, "dt": 1e-6,
+                         "m_r": 2, "crack_0.5ms": 0.8, "crack_1ms": 1.25, "front_0.5ms": 0.8,
+                         "front_1ms": 1.3, "events": 2})
+    rows = [{"variant": "default", "case": "dry", "dx": 0.005, "dt": 1e-6 * (1 + 1e-12),
+             "status": "done", "crack_0.5ms": 0.8, "crack_1ms": 1.3},
+            {"variant": "default", "case": "dry", "dx": 0.005, "dt": 5e-7,
+             "status": "done", "crack_0.5ms": 9.0, "crack_1ms": 9.0}]     # another dt: unmatched
+    _, worst = study.compare_with(path, rows)
+    assert worst == pytest.approx(0.04)

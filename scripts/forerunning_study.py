@@ -122,13 +122,14 @@ def coarse(dx, case):
 
 
 def run_one(out, scene_name, overrides, ranks, read_only=False):
-    """(run, summary) of one run, read again when it finished for the same scene (with
-    ``read_only``, a run not found is reported as not run)."""
+    """(run, summary) of one run, read again when it finished for the same scene, or one
+    whose outputs differ only in what observers write (a scene's own full-size run moved into
+    the study's folder; with ``read_only``, a run not found is reported as not run)."""
     try:
         scene = load_scene(scene_name, overrides)
     except Exception as err:          # a refused combination: reported, not run
         return None, {"status": f"refused: {err}"}
-    found = finished_run(out, scene)
+    found = finished_run(out, scene, observers_may_differ=True)
     if found is not None:
         return found, found.summary()
     if read_only:
@@ -269,6 +270,27 @@ def event_markdown(rows):
                          f"{scaled(r['largest_jump'], 1e3)} | "
                          f"{scaled(r['first_event_time'], 1e6)} | "
                          f"{scaled(r['first_event_ahead'], 1e3)} |")
+    return "\n".join(lines)
+
+
+def event_verdicts(rows):
+    """Per variant and case, over every grid and dt that ran: the range of the event count,
+    of the joins and of the largest jump, and the verdicts on the paper's first two claims,
+    "forerunning occurs" (an event) and "the crack advances by jumps" (a zone joins it):
+    holds / fails when every run agrees, else not settled."""
+    def judge(counts):
+        return "holds" if min(counts) > 0 else "fails" if max(counts) == 0 else "not settled"
+    out = {}
+    for r in (r for r in rows if r["status"] == "done"):
+        out.setdefault((r["variant"], r["case"]), []).append(r)
+    lines = ["| variant | case | runs | events | forerunning occurs | joins | largest jump [mm] | "
+             "advances by jumps |", "|---" * 8 + "|"]
+    for (variant, case), found in out.items():
+        events, joins = [r["events"] for r in found], [r["joins"] for r in found]
+        jumps = [r["largest_jump"] for r in found if r["largest_jump"] is not None]
+        jump = "-" if not jumps else f"{min(jumps) * 1e3:.3g}-{max(jumps) * 1e3:.3g}"
+        lines.append(f"| {variant} | {case} | {len(found)} | {min(events)}-{max(events)} | "
+                     f"{judge(events)} | {min(joins)}-{max(joins)} | {jump} | {judge(joins)} |")
     return "\n".join(lines)
 
 
@@ -465,7 +487,7 @@ def main():
     text = markdown(rows, claims)
     if len(args.dx) > 1:
         text += "\n\n" + verdict_markdown(grid_verdicts(ratios))
-    text += "\n\n" + event_markdown(rows)
+    text += "\n\n" + event_markdown(rows) + "\n\n" + event_verdicts(rows)
     if args.compare:
         table, worst = compare_with(args.compare, rows)
         text += f"\n\nAgainst {args.compare}: largest relative difference {worst:.3g}\n\n{table}"

@@ -76,3 +76,11 @@ def test_compare_reports_the_largest_relative_difference(study, tmp_path):
              "status": "done", "crack_0.5ms": 9.0, "crack_1ms": 9.0}]     # another dt: unmatched
     _, worst = study.compare_with(path, rows)
     assert worst == pytest.approx(0.04)
+
+
+def test_event_verdicts_need_every_grid_and_step_to_agree(study):
+    def row(dx, events, joins):
+        return {"variant": "v", "case": "saturated", "dx": dx, "status": "done",
+                "events": events, "joins": joins, "largest_jump": 0.01 * joins or None}
+    table = study.event_verdicts([row(0.005, 3, 1), row(0.0025, 5, 0)]).splitlines()[-1]
+    assert table == "| v | saturated | 2 | 3-5 | holds | 0-1 | 10-10 | not settled |"

@@ -107,11 +107,33 @@ def run_pdflow(out, scene, overrides=(), extra=(), timeout=900, ranks=1):
                time.perf_counter() - start)
 
 
-def finished_run(out, scene):
+#: output fields that say only when an observer writes a map, a progress line or a
+#: checkpoint, or checks health: a finished run that differs in them alone (and in output
+#: times but for the last, which land on the nearest step and do not change it) holds the
+#: same solution, history rows and last field output
+OBSERVER_ONLY = ("damage_map_times", "pressure_map_times", "progress_every",
+                 "checkpoint_every", "check_every")
+
+
+def solution_hash(scene):
+    """scene_hash of ``scene`` with its OBSERVER_ONLY outputs blanked and its output times
+    cut to the last: equal for two scenes whose runs give the same history and last fields."""
+    import copy
+    from pdflow.io import checkpoint
+    scene = copy.deepcopy(scene)
+    output = scene["output"]
+    for name in OBSERVER_ONLY:
+        output[name] = None
+    output["times"] = sorted(output["times"])[-1:]
+    return checkpoint.scene_hash(scene)
+
+
+def finished_run(out, scene, observers_may_differ=False):
     """The Run of ``out`` if it holds a finished run of the resolved ``scene`` (summary.json
     says done, for the same scene hash, or its scene.yaml read today resolves to the same
     scene: a run written before a field with a default was added), else None: a long study
-    reads it again instead of repeating it."""
+    reads it again instead of repeating it. With ``observers_may_differ`` a run whose scene
+    differs in observer-only outputs (``solution_hash``) is taken too."""
     from pdflow.io import checkpoint
     path = Path(out) / "summary.json"
     if not path.exists():
@@ -119,25 +141,28 @@ def finished_run(out, scene):
     summary = json.loads(path.read_text())
     if summary.get("status") != "done":
         return None
-    wanted = checkpoint.scene_hash(scene)
-    if summary.get("scene_sha256") != wanted and not same_scene_today(Path(out), wanted):
-        return None
+    if summary.get("scene_sha256") != checkpoint.scene_hash(scene):
+        today = scene_today(Path(out))
+        if today is None:
+            return None
+        same = solution_hash if observers_may_differ else checkpoint.scene_hash
+        if same(today) != same(scene):
+            return None
     return Run([], Path(out), 0, "", "", summary["wall_time"])
 
 
-def same_scene_today(out, wanted_hash):
-    """Whether the run's scene.yaml, loaded with today's fields and defaults, hashes to
-    ``wanted_hash``."""
+def scene_today(out):
+    """The run's scene.yaml loaded with today's fields and defaults (None if it is missing
+    or no longer valid)."""
     from pdflow.errors import SceneError
-    from pdflow.io import checkpoint
     from pdflow.scene import load_scene
     written = out / "scene.yaml"
     if not written.is_file():
-        return False
+        return None
     try:
-        return checkpoint.scene_hash(load_scene(str(written))) == wanted_hash
+        return load_scene(str(written))
     except SceneError:
-        return False
+        return None
 
 
 def first_run(out, scene, overrides=()):

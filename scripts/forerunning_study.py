@@ -236,9 +236,12 @@ def grid_verdicts(ratios):
             estimate = richardson(main[-3:], [by[(dx, factors[0])] for dx in main[-3:]]) \
                 if len(main) >= 3 else None
             finest = [by[(grids[-1], f)] for f in factors if (grids[-1], f) in by]
+            judged = verdict(finest, estimate)
+            if len(factors) > 1 and len(finest) < len(factors):
+                judged += f" (no dt spread at {grids[-1] * 1e3:.3g} mm)"
             out.append({"variant": variant, "measure": measure, "grids": grids,
                         "factors": factors, "values": by, "estimate": estimate,
-                        "verdict": verdict(finest, estimate)})
+                        "verdict": judged})
     return out
 
 
@@ -407,7 +410,7 @@ def task_lines(args):
                 _, *per_case = VARIANTS[variant]
                 for (case, _), extra in zip(CASES, per_case):
                     if extra is not None and case in args.cases:
-                        lines.append(f"--only '{variant}' --cases {case} --dx {dx:g} "
+                        lines.append(f"--only '{variant}' --cases {case} --dx {dx!r} "
                                      f"--dt-factors {factor:g}")
     return lines
 

@@ -84,3 +84,21 @@ def test_event_verdicts_need_every_grid_and_step_to_agree(study):
                 "events": events, "joins": joins, "largest_jump": 0.01 * joins or None}
     table = study.event_verdicts([row(0.005, 3, 1), row(0.0025, 5, 0)]).splitlines()[-1]
     assert table == "| v | saturated | 2 | 3-5 | holds | 0-1 | 10-10 | not settled |"
+
+
+def test_a_verdict_says_when_the_finest_grid_has_no_dt_spread(study):
+    grids = (1 / 300, 1 / 400, 1 / 600)
+    ratios = {("v", dx, 1.0): _claims(1.1 - 10 * dx ** 2) for dx in grids}
+    ratios[("v", grids[0], 0.5)] = _claims(1.2)
+    first, *_ = study.grid_verdicts(ratios)
+    assert first["verdict"] == "holds (no dt spread at 1.67 mm)"
+
+
+def test_an_array_task_makes_the_run_the_assembly_reads(study):
+    """A task's line must name the grid exactly: 1/600 m printed short is another scene."""
+    import argparse
+    import shlex
+    args = argparse.Namespace(dx=[1 / 600], dt_factors=[1.0], only=["default"], cases=["dry"])
+    (line,) = study.task_lines(args)
+    words = shlex.split(line)
+    assert float(words[words.index("--dx") + 1]) == 1 / 600

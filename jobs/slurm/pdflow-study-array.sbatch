@@ -4,7 +4,10 @@
 #SBATCH --time=24:00:00
 #SBATCH --output=pdflow-study-%A_%a.out
 # The forerunning study as an array job, one run a task, then its tables. From the checkout:
-#   STUDY_ARGS="--dx 0.005 0.0025 0.00166667 --dt-factors 1 0.5"
+#   STUDY_ARGS="--dx 0.005 0.0033333333333333335 0.0025 0.0016666666666666668 --dt-factors 1 0.5"
+# (1/300 and 1/600 m written in full, as the docs' tables have them: 0.00166667 is another
+# scene; the 1.25 mm pair of cases 1 and 2, default and with the cavitation floor:
+#   STUDY_ARGS="--dx 0.00125 --only default cavitation --cases dry saturated")
 #   n=$(python3 scripts/forerunning_study.py $STUDY_ARGS --list | wc -l)
 #   id=$(sbatch --parsable --array=0-$((n - 1)) --export=ALL,STUDY_ARGS="$STUDY_ARGS" \
 #        jobs/slurm/pdflow-study-array.sbatch)

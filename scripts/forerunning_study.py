@@ -49,6 +49,10 @@ from pdflow.verification.runs import finished_run, first_run, run_pdflow  # noqa
 CASES = (("dry", "forerunning-dry"), ("saturated", "forerunning-saturated"),
          ("injection", "forerunning-injection"))
 TIMES = (3e-4, 5e-4, 6e-4, 1e-3)
+#: a zone at least this far ahead of the main tip is beyond the horizon of every grid of the
+#: study (2 dx at 5 mm): forerunning, not the tip's own non-local damage; the same length
+#: at every grid, so that its count can converge
+FAR = 0.01
 
 #: variant -> (what it changes, overrides of the dry, saturated and injection runs)
 VARIANTS = {
@@ -108,7 +112,8 @@ CONVERGENCE_COLUMNS = ("variant", "case", "dx", "dt", "m_r", "crack_0.5ms", "cra
                        "front_0.5ms", "front_1ms", "events")
 COLUMNS = ("variant", "case", "dx", "dt", "dt_factor", "m_r", "status") + \
     tuple(f"{m}_{t * 1e3:g}ms" for m in ("crack", "front") for t in TIMES) + \
-    ("events", "edge_damage", "joins", "largest_jump", "first_event_time", "first_event_ahead",
+    ("events", "edge_damage", "far_events", "farthest_ahead", "joins", "largest_jump",
+     "first_event_time", "first_event_ahead",
      "mean_tip_speed", "max_pressure_ahead", "wall_time")
 #: the saturated / dry measures the claim "saturated further" is judged on
 RATIOS = ("crack_1ms", "crack_0.5ms", "front_1ms", "front_0.5ms")
@@ -192,9 +197,10 @@ def measure(variant, case, run, summary, dx, factor):
 
 
 def event_measures(h, events):
-    """The first forerunning event's time and distance ahead of the tip, how many zones
-    joined the main crack, and the largest jump of the main crack at a join (its length at
-    the first history row after the join less the row before)."""
+    """The first forerunning event's time and distance ahead of the tip, the events at least
+    FAR ahead and the farthest, how many zones joined the main crack, and the largest jump of
+    the main crack at a join (its length at the first history row after the join less the
+    row before)."""
     t, crack = np.asarray(h["time"]), np.asarray(h["crack_length"])
     jumps = []
     for event in events:
@@ -202,7 +208,9 @@ def event_measures(h, events):
         if 0 < k < t.size:
             jumps.append(float(crack[k] - crack[k - 1]))
     first = events[0] if events else {}
+    ahead = [e["distance_ahead"] for e in events]
     return {"first_event_time": first.get("time"), "first_event_ahead": first.get("distance_ahead"),
+            "far_events": sum(a >= FAR for a in ahead), "farthest_ahead": max(ahead, default=None),
             "joins": len(jumps), "largest_jump": max(jumps) if jumps else None}
 
 
@@ -264,12 +272,14 @@ def verdict_markdown(verdicts):
 
 
 def event_markdown(rows):
-    lines = ["| variant | case | dx [mm] | dt x | events | joins | largest jump [mm] | "
-             "first event [us] | its distance ahead [mm] |", "|---" * 9 + "|"]
+    lines = [f"| variant | case | dx [mm] | dt x | events | at least {FAR * 1e3:g} mm ahead | "
+             "farthest ahead [mm] | joins | largest jump [mm] | first event [us] | "
+             "its distance ahead [mm] |", "|---" * 11 + "|"]
     for r in rows:
         if r["status"] == "done":
             lines.append(f"| {r['variant']} | {r['case']} | {r['dx'] * 1e3:.3g} | "
-                         f"{r['dt_factor']:g} | {r['events']} | {r['joins']} | "
+                         f"{r['dt_factor']:g} | {r['events']} | {r['far_events']} | "
+                         f"{scaled(r['farthest_ahead'], 1e3)} | {r['joins']} | "
                          f"{scaled(r['largest_jump'], 1e3)} | "
                          f"{scaled(r['first_event_time'], 1e6)} | "
                          f"{scaled(r['first_event_ahead'], 1e3)} |")
@@ -279,21 +289,24 @@ def event_markdown(rows):
 def event_verdicts(rows):
     """Per variant and case, over every grid and dt that ran: the range of the event count,
     of the joins and of the largest jump, and the verdicts on the paper's first two claims,
-    "forerunning occurs" (an event) and "the crack advances by jumps" (a zone joins it):
-    holds / fails when every run agrees, else not settled."""
+    "forerunning occurs" (an event at least FAR ahead of the tip) and "the crack advances by
+    jumps" (a zone joins it): holds / fails when every run agrees, else not settled."""
     def judge(counts):
         return "holds" if min(counts) > 0 else "fails" if max(counts) == 0 else "not settled"
     out = {}
     for r in (r for r in rows if r["status"] == "done"):
         out.setdefault((r["variant"], r["case"]), []).append(r)
-    lines = ["| variant | case | runs | events | forerunning occurs | joins | largest jump [mm] | "
-             "advances by jumps |", "|---" * 8 + "|"]
+    lines = [f"| variant | case | runs | events | at least {FAR * 1e3:g} mm ahead | "
+             "forerunning occurs | joins | largest jump [mm] | advances by jumps |",
+             "|---" * 9 + "|"]
     for (variant, case), found in out.items():
         events, joins = [r["events"] for r in found], [r["joins"] for r in found]
+        far = [r["far_events"] for r in found]
         jumps = [r["largest_jump"] for r in found if r["largest_jump"] is not None]
         jump = "-" if not jumps else f"{min(jumps) * 1e3:.3g}-{max(jumps) * 1e3:.3g}"
         lines.append(f"| {variant} | {case} | {len(found)} | {min(events)}-{max(events)} | "
-                     f"{judge(events)} | {min(joins)}-{max(joins)} | {jump} | {judge(joins)} |")
+                     f"{min(far)}-{max(far)} | {judge(far)} | {min(joins)}-{max(joins)} | "
+                     f"{jump} | {judge(joins)} |")
     return "\n".join(lines)
 
 
@@ -360,26 +373,36 @@ def markdown(rows, claims):
 
 def plot_ratios(path, ratios):
     """The saturated / dry crack at 1 ms against dx, a line per variant (the first dt
-    factor's), the spread over the dt factors as a band."""
+    factor's), the other dt factors as open markers and the spread over them as a band."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(7.0, 4.8))
+    grids_drawn = set()
     for variant in dict.fromkeys(v for v, _, _ in ratios):
         by_dx = {}
-        for (name, dx, _), c in ratios.items():
+        for (name, dx, factor), c in ratios.items():
             if name == variant and c is not None:
-                by_dx.setdefault(dx, []).append(c["length_ratio"])
+                by_dx.setdefault(dx, []).append((factor, c["length_ratio"]))
         if not by_dx:
             continue
         grids = sorted(by_dx)
-        line, = ax.plot(grids, [by_dx[dx][0] for dx in grids], "o-", label=variant)
-        ax.fill_between(grids, [min(by_dx[dx]) for dx in grids],
-                        [max(by_dx[dx]) for dx in grids], color=line.get_color(), alpha=0.2)
+        grids_drawn.update(grids)
+        first = [values[0][1] for values in (by_dx[dx] for dx in grids)]
+        line, = ax.plot([dx * 1e3 for dx in grids], first, "o-", label=variant)
+        others = [(dx * 1e3, r) for dx in grids for _, r in by_dx[dx][1:]]
+        if others:
+            ax.plot(*zip(*others), "o", mfc="none", color=line.get_color())
+        ax.fill_between([dx * 1e3 for dx in grids], [min(r for _, r in by_dx[dx]) for dx in grids],
+                        [max(r for _, r in by_dx[dx]) for dx in grids], color=line.get_color(),
+                        alpha=0.2)
     ax.axhline(1.0, color="k", lw=0.8, ls=":")
     ax.set_xscale("log")
+    ticks = sorted(dx * 1e3 for dx in grids_drawn)
+    ax.set_xticks(ticks, [f"{t:.3g}" for t in ticks])
+    ax.minorticks_off()
     ax.invert_xaxis()
-    ax.set_xlabel("dx [m]")
+    ax.set_xlabel("dx [mm] (open markers: half the time step; band: the spread over dt)")
     ax.set_ylabel("saturated / dry crack length at 1 ms")
     ax.set_title("The paper's claim (above 1: saturated faster) against the grid")
     ax.legend(fontsize=8)

@@ -23,10 +23,11 @@ def test_a_join_is_measured_as_the_cracks_step_across_it(study):
     history = {"time": [0.0, 1e-4, 2e-4, 3e-4, 4e-4],
                "crack_length": [0.05, 0.10, 0.12, 0.31, 0.33]}
     events = [{"time": 1.5e-4, "distance_ahead": 0.07, "joined_at": 2.5e-4},
-              {"time": 3.5e-4, "distance_ahead": 0.02, "joined_at": None}]
+              {"time": 3.5e-4, "distance_ahead": 0.002, "joined_at": None}]
     m = study.event_measures(history, events)
     assert m["largest_jump"] == pytest.approx(0.19)
     assert (m["joins"], m["first_event_time"], m["first_event_ahead"]) == (1, 1.5e-4, 0.07)
+    assert (m["far_events"], m["farthest_ahead"]) == (1, 0.07)      # 2 mm is not far
 
 
 def test_no_events_give_no_jump(study):
@@ -81,9 +82,10 @@ def test_compare_reports_the_largest_relative_difference(study, tmp_path):
 def test_event_verdicts_need_every_grid_and_step_to_agree(study):
     def row(dx, events, joins):
         return {"variant": "v", "case": "saturated", "dx": dx, "status": "done",
-                "events": events, "joins": joins, "largest_jump": 0.01 * joins or None}
+                "events": events, "far_events": events - 1, "joins": joins,
+                "largest_jump": 0.01 * joins or None}
     table = study.event_verdicts([row(0.005, 3, 1), row(0.0025, 5, 0)]).splitlines()[-1]
-    assert table == "| v | saturated | 2 | 3-5 | holds | 0-1 | 10-10 | not settled |"
+    assert table == "| v | saturated | 2 | 3-5 | 2-4 | holds | 0-1 | 10-10 | not settled |"
 
 
 def test_a_verdict_says_when_the_finest_grid_has_no_dt_spread(study):

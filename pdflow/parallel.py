@@ -80,8 +80,9 @@ def on_root(comm):
 
 
 def broadcast_to_leaves(sf, array):
-    """Each root's value onto its leaves, in place in one float64 array: the star forest
-    ``sf`` maps ghost entries (leaves) to the owned entries (roots) of the same array on
-    their owners. Collective over sf's ranks."""
-    sf.bcastBegin(MPI.DOUBLE, array, array, MPI.REPLACE)
-    sf.bcastEnd(MPI.DOUBLE, array, array, MPI.REPLACE)
+    """Each root's value onto its leaves, in place in one float64 or float32 array: the star
+    forest ``sf`` maps ghost entries (leaves) to the owned entries (roots) of the same array
+    on their owners. Collective over sf's ranks."""
+    unit = MPI.FLOAT if array.dtype == np.float32 else MPI.DOUBLE
+    sf.bcastBegin(unit, array, array, MPI.REPLACE)
+    sf.bcastEnd(unit, array, array, MPI.REPLACE)

@@ -8,9 +8,13 @@ one with ``-flow_mg_fused false`` (PCMG on the same hierarchy and options). Both
 preconditioners are applied to the same random vectors, and CG solves the same system with
 each; then both systems take the same random coefficient changes (a contrast of 10^5, as a
 crack makes) through the incremental update, and the comparison is repeated, which checks
-that the fused cycle's smoother and inner PCMG follow the operator. Writes, per case, the
+that the fused cycle's smoother and inner PCMG follow the operator; then a band of elements
+changes as a crack's do ("band": the set-up renews the changed rows only). Writes, per case, the
 number of fused levels, the largest relative difference of the two applies, the two
-iteration counts and the relative difference of the two solutions to OUT.json. Last, a
+iteration counts and the relative difference of the two solutions to OUT.json; the same
+for a third system whose fused levels run in single precision (``-flow_mg_fused_single``)
+against PCMG's double cycle ("single initial", "single changed"; with every stencil level
+fused, where each of its loops runs). Last, a
 fused system is left alive at exit, undestroyed, as a run may leave its solver, and the PC
 of a destroyed one is kept by a script: the process must still exit cleanly (the
 interpreter's teardown hands its PETSc objects to PetscFinalize, when a Python PC can no
@@ -21,6 +25,7 @@ import json
 import sys
 
 import numpy as np
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from mpi_multigrid import heterogeneous_system  # noqa: E402
@@ -39,10 +44,12 @@ RTOL = "1e-12"
 PERTURBATION = 1e-9
 
 
-def build(sizes, layout, settings, fused):
-    """(flow, step) under ``settings`` and multigrid, fused or not; the options database is
-    left as it was found (the defaults installed for a run among it)."""
-    given = dict(settings, pc_type="mg", mg_fused=str(fused), ksp_rtol=RTOL)
+def build(sizes, layout, settings, fused, single=False):
+    """(flow, step) under ``settings`` and multigrid, fused or not (in single precision or
+    not); the options database is left as it was found (the defaults installed for a run
+    among it)."""
+    given = dict(settings, pc_type="mg", mg_fused=str(fused), mg_fused_single=str(single),
+                 ksp_rtol=RTOL)
     options = PETSc.Options("flow_")
     before = {key: options.getString(key) for key in given if options.hasName(key)}
     for key, value in given.items():
@@ -61,6 +68,17 @@ def change(flow, step, seed):
     changed = rng.random(flow.element_shape) < 0.2
     flow.update(changed, storage=1e-9 * rng.uniform(0.5, 2.0, changed.shape),
                 mobility=1e-10 * 10.0 ** rng.uniform(-1.0, 4.0, changed.shape))
+    step._build_system()
+
+
+def change_band(flow, step, sizes):
+    """A crack's change: the elements of one row across the grid (at half its height, on
+    the rank boundary of a y-split layout of two ranks) as mobile as the most mobile of the
+    random change (1e-8), so that the weights change in a few rows only and the fused
+    cycle's set-up renews just those."""
+    _, J = flow.element_grid()
+    changed = J == (sizes[1] - 1) // 2
+    flow.update(changed, mobility=np.where(changed, 1e-8, 0.0))
     step._build_system()
 
 
@@ -97,6 +115,32 @@ def compare(fused, reference):
     return result
 
 
+def compare_single(single, reference):
+    """{apply: largest relative difference of the single-precision cycle's applies from
+    PCMG's, iterations: [single, reference], solution: relative difference of the CG
+    solutions}."""
+    pcs = [step.ksp.getPC() for step in (single, reference)]
+    for step in (single, reference):
+        step.ksp.setUp()
+    b = single.A.createVecLeft()
+    y = [b.duplicate(), b.duplicate()]
+    worst = 0.0
+    for _ in range(APPLIES):
+        b.setRandom()
+        worst = max(worst, apply_difference(pcs, b, y))
+    iterations = []
+    for step, x in zip((single, reference), y):
+        x.set(0.0)
+        step.ksp.solve(b, x)
+        iterations.append(step.ksp.getIterationNumber())
+    scale = y[1].norm()
+    y[0].axpy(-1.0, y[1])
+    result = {"apply": worst, "iterations": iterations, "solution": y[0].norm() / scale}
+    for vec in [b] + y:
+        vec.destroy()
+    return result
+
+
 def apply_difference(pcs, b, y):
     """Relative difference (max norm) of the two PCs applied to b, into y."""
     for pc, out in zip(pcs, y):
@@ -109,15 +153,31 @@ def apply_difference(pcs, b, y):
 def case(sizes, layout, settings):
     fused, reference = build(sizes, layout, settings, True), \
         build(sizes, layout, settings, False)
-    if fused[1].vcycle is None or reference[1].vcycle is not None:
+    # the single-precision cycle where every fused loop runs (coarse levels' post too)
+    singles = [build(sizes, layout, settings, True, single=True)] \
+        if settings is SETTINGS["all stencil levels fused"] else []
+    if fused[1].vcycle is None or reference[1].vcycle is not None or \
+            any(not step.vcycle.in_single for _, step in singles) or fused[1].vcycle.in_single:
         raise SystemExit(f"{sizes} {layout}: the fused cycle was not installed as asked")
     result = {"fused_levels": fused[1].vcycle.levels(),
               "levels": len(fused[1].multigrid.levels),
               "initial": compare(fused[1], reference[1])}
-    for flow, step in (fused, reference):
+    for _, step in singles:
+        result["single initial"] = compare_single(step, reference[1])
+    for flow, step in [fused, reference] + singles:
         change(flow, step, 5)
     result["changed"] = compare(fused[1], reference[1])
-    for flow, step in (fused, reference):
+    for _, step in singles:
+        result["single changed"] = compare_single(step, reference[1])
+    for flow, step in [fused, reference] + singles:
+        change_band(flow, step, sizes)
+    lo, hi = fused[1].stencil.changed_rows        # (a rank away from the band has none)
+    result["band rows"] = [PETSc.COMM_WORLD.tompi4py().allreduce(hi - lo, op=MPI.MAX),
+                           fused[1].stencil.owned_shape[0] + 2]
+    result["band"] = compare(fused[1], reference[1])
+    for _, step in singles:
+        result["single band"] = compare_single(step, reference[1])
+    for flow, step in [fused, reference] + singles:
         step.destroy()
         flow.destroy()
     return result

@@ -3,8 +3,9 @@
 tests/mpi_vcycle.py builds the same heterogeneous flow system twice under multigrid, once
 with the fused cycle and once with PCMG (-flow_mg_fused false), and compares the two
 preconditioners' applies, CG's iteration counts and solutions, before and after a
-coefficient change of contrast 10^5; it ends with a fused solver left alive at exit, which
-must not crash the exit.
+coefficient change of contrast 10^5, and the same for a third system whose fused levels run
+in single precision; it ends with a fused solver left alive at exit, which must not crash
+the exit.
 """
 
 import pathlib
@@ -26,11 +27,14 @@ APPLY_TOLERANCE = 1e-14
 PERTURBED_AT_LEAST = 1e-11
 #: two CG runs to rtol 1e-12 through applies equal to rounding
 SOLUTION_TOLERANCE = 1e-11
+#: the single-precision cycle: float's rounding (6e-8) over a few operations, not less
+#: (it would not be float) and not more (a wrong weight shows at 1e-3 or more)
+SINGLE_APPLY = (1e-8, 1e-6)
 
 
 @pytest.fixture(scope="module")
 def vcycle_report(tmp_path_factory):
-    run = mpi_script_reports(tmp_path_factory, SCRIPT)
+    run = mpi_script_reports(tmp_path_factory, SCRIPT, timeout=600)
 
     def report(n):
         found = run(n)
@@ -55,7 +59,9 @@ def test_the_fused_cycle_applies_pcmgs_preconditioner(vcycle_report, n):
         assert result["fused_levels"] == EXPECTED_FUSED[key], name
         assert result["levels"] == (3 if key[1] == "default hierarchy"
                                     else EXPECTED_LEVELS[key[0]]), name
-        for stage in ("initial", "changed"):
+        changed, rows = result["band rows"]
+        assert 0 < changed <= 2, name         # one element row: its two rows of nodes
+        for stage in ("initial", "changed", "band"):
             compared = result[stage]
             print(f"-n {n} {name}, {stage}: {result['fused_levels']} of {result['levels']} "
                   f"levels fused, apply {compared['apply']:.1e} (perturbed "
@@ -69,7 +75,7 @@ def test_the_fused_cycle_applies_pcmgs_preconditioner(vcycle_report, n):
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_cg_takes_the_same_iterations_to_the_same_solution(vcycle_report, n):
     for name, _, result in cases(vcycle_report(n)):
-        for stage in ("initial", "changed"):
+        for stage in ("initial", "changed", "band"):
             compared = result[stage]
             print(f"-n {n} {name}, {stage}: iterations {compared['iterations']}, solutions "
                   f"differ by {compared['solution']:.1e}")
@@ -94,3 +100,28 @@ def test_a_cycle_other_than_the_fused_one_is_left_to_pcmg(settings, fused):
     finally:
         step.destroy()
         flow.destroy()
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_the_single_precision_cycle_is_pcmgs_to_floats_rounding_and_cg_does_not_notice(
+        vcycle_report, n):
+    """CG stays double: a preconditioner within float's rounding of the double one reaches
+    the same solution to the same tolerance, before and after the contrast change, and on
+    the first system (15 iterations) in as many iterations. (On the 200-300 iterations of the
+    changed systems CG through a map that is not the same linear one at every apply drifts
+    from exact conjugacy: a few iterations more or fewer, printed.)"""
+    found = [(name, result) for name, key, result in cases(vcycle_report(n))
+             if key[1] == "all stencil levels fused"]
+    assert len(found) == (2 if n == 1 else 4)             # both grids, both layouts
+    for name, result in found:
+        for stage in ("single initial", "single changed", "single band"):
+            compared = result[stage]
+            print(f"-n {n} {name}, {stage}: apply {compared['apply']:.1e}, iterations "
+                  f"{compared['iterations']}, solutions differ by {compared['solution']:.1e}")
+            assert SINGLE_APPLY[0] < compared["apply"] < SINGLE_APPLY[1], (name, stage)
+            if stage == "single initial":
+                single, reference = compared["iterations"]
+                assert single == reference, (name, stage)
+            assert compared["solution"] < SOLUTION_TOLERANCE, (name, stage)

@@ -50,6 +50,10 @@ SIGNATURES = {
     "mg_restrict": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
     "mg_interpolate": (None, [_n, _n] + [_p] * 7 + [_n, _p, _n]),
 }
+# the cycle's single-precision loops take the same arguments (pointers to float)
+SIGNATURES.update({f"{name}_single": SIGNATURES[name]
+                   for name in ("mg_down", "mg_post", "mg_restrict", "mg_interpolate")})
+SIGNATURES["mg_post_single_out"] = SIGNATURES["mg_post"]
 
 
 def load(path=LIBRARY_PATH, source=SOURCE_PATH):
@@ -122,7 +126,8 @@ class RingExchange:
         self.sf.setUp()
 
     def fill(self, patch):
-        """The ring of ``patch`` (a flat float64 array) from its owners (collective)."""
+        """The ring of ``patch`` (a flat float64 or float32 array) from its owners
+        (collective)."""
         if self.sf is not None:
             parallel.broadcast_to_leaves(self.sf, patch)
 
@@ -163,6 +168,7 @@ class StencilOperator:
         self.common = np.zeros(1 + len(FORWARD))      # diag, e, n, ne, nw of a regular node
         self.runs = np.zeros((self.owned_shape[0], 1 + 2 * RUNS_PER_ROW), dtype=np.intp)
         self._mat = None
+        self._changed = None           # ghosted rows changed since take_changed_rows: all
 
     # ---- the weights -------------------------------------------------------------------
 
@@ -190,6 +196,7 @@ class StencilOperator:
         self._exchange(forward)
         self.common[:] = self._most_common_weights()
         self._find_runs(0, self.owned_shape[0])
+        self._changed = None
 
     def add(self, blocks):
         """Add a change given as ElementBlocks to the weights of this rank's nodes and of
@@ -214,6 +221,23 @@ class StencilOperator:
         if touched.size:
             self._find_runs(max(int(touched.min()) - 1, 0),
                             min(int(touched.max()) + 1, self.owned_shape[0]))
+            if self._changed is not None:
+                lo, hi = int(touched.min()), int(touched.max()) + 1
+                was_lo, was_hi = self._changed
+                self._changed = (lo, hi) if was_hi <= was_lo else \
+                    (min(lo, was_lo), max(hi, was_hi))
+
+    @property
+    def changed_rows(self):
+        """The ghosted rows [lo, hi) changed since the last take_changed_rows (None: all)."""
+        return self._changed
+
+    def take_changed_rows(self):
+        """The ghosted rows [lo, hi) whose weights changed since the last call (None: all of
+        them, a read came between), and from now on none: for the one reader that keeps
+        copies of the weights (the fused V-cycle's smoother)."""
+        changed, self._changed = self._changed, (0, 0)
+        return changed
 
     # ---- the regular runs --------------------------------------------------------------
 

@@ -5,9 +5,10 @@ the scene (``flow.solver``, a mapping of PETSc option names without the prefix, 
 short form ``flow.preconditioner``), and the command line (``-flow_pc_type mg``). The
 defaults and the scene's options are written into PETSc's options database, except where
 the command line set an option, and the solver reads them all with ``setFromOptions``, so
-what a run used is what ``-options_view`` shows. Six options are pdflow's own rather than
+what a run used is what ``-options_view`` shows. Seven options are pdflow's own rather than
 PETSc's: ``mg_fused`` (the multigrid's stencil levels run as compiled loops,
-pdflow/flow/vcycle.py), ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
+pdflow/flow/vcycle.py), ``mg_fused_single`` (those loops in single precision, CG around them
+in double), ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
 assembled matrix, pdflow/flow/operator.py), ``stencil_regular_runs`` (the stencil loops read
 one set of weights over the intervals of nodes that share it, operator.py), ``incremental_update`` (a fractured run's
 coefficient changes are applied to the system, its stencil and coarse operators where they
@@ -47,6 +48,7 @@ DEFAULTS = {
     "mg_stencil_min_nodes": STENCIL_MIN_NODES,
     "mg_coarse_max_nodes": COARSE_MAX_NODES,
     "mg_fused": True,
+    "mg_fused_single": False,
 }
 
 # The options this process wrote, so that a second build in the same process (tests) can

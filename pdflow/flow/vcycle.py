@@ -9,7 +9,10 @@ pre-smoothing from zero fused with the residual, the restriction and the interpo
 tensor products of the 1D rules of multigrid.py, the post-smoothing. Below the stencil
 levels, an inner PCMG on the rest of FlowMultigrid's hierarchy (the coarse operators it
 keeps, the same options) does the coarse correction. The preconditioner is PCMG's V(1,1)
-cycle with damped Jacobi, to rounding (tests/test_vcycle.py).
+cycle with damped Jacobi, to rounding (tests/test_vcycle.py). With ``mg_fused_single`` the
+fused levels keep their weights and vectors in float and run the loops' single-precision
+forms: half the bytes a pass, a preconditioner within float's rounding of the same cycle;
+CG, its products and its vectors stay double.
 
 Each vector of a level lives on the level stencil's ghosted patch (owned nodes and one
 ring); a halo exchange of the ring alone (operator.RingExchange) fills it before a loop
@@ -59,11 +62,11 @@ class _Patch:
     """A level's vectors on its ghosted patch (flat numpy arrays) and the exchange that
     fills their ring (operator.RingExchange)."""
 
-    def __init__(self, ring, names):
+    def __init__(self, ring, names, dtype=float):
         self.ring = ring
         self.nyo, self.nxo = ring.shape[0] - 2, ring.shape[1] - 2
         self.s = self.nxo + 2
-        self.arrays = {name: np.zeros(ring.shape).ravel() for name in names}
+        self.arrays = {name: np.zeros(ring.shape, dtype=dtype).ravel() for name in names}
 
     def exchange(self, name):
         """Fill the ring of vector ``name`` from the neighbours' owned nodes."""
@@ -79,6 +82,11 @@ class _Patch:
 
     def address(self, name):
         return _address(self.arrays[name])
+
+
+def single():
+    """Whether the fused levels run in single precision (``mg_fused_single``)."""
+    return bool(option("mg_fused_single", DEFAULTS["mg_fused_single"]))
 
 
 def restriction_rule(rule, fine_start, coarse_range):
@@ -110,17 +118,48 @@ def interpolation_rule(rule, fine_range, coarse_start):
 class _Transfer:
     """The arrays of mg_restrict and mg_interpolate between a fine level and its coarse one."""
 
-    def __init__(self, rules, fine, coarse):
+    def __init__(self, rules, fine, coarse, dtype=float):
         (xs, xe), (ys, ye) = fine.getRanges()
         (cxs, cxe), (cys, cye) = coarse.getRanges()
         self.nxc, self.nyc = cxe - cxs, cye - cys
-        rx, ry = (restriction_rule(r, start, span) for r, start, span in
+        rx, ry = (_weights_as(restriction_rule(r, start, span), dtype) for r, start, span in
                   zip(rules, (xs, ys), ((cxs, cxe), (cys, cye))))
-        ix, iy = (interpolation_rule(r, span, start) for r, span, start in
-                  zip(rules, ((xs, xe), (ys, ye)), (cxs, cys)))
+        ix, iy = (_weights_as(interpolation_rule(r, span, start), dtype) for r, span, start
+                  in zip(rules, ((xs, xe), (ys, ye)), (cxs, cys)))
         self.keep = rx + ry + ix + iy                     # the arrays the pointers point into
         self.restrict_args = [_address(a) for a in rx + ry]
         self.interpolate_args = [_address(a) for a in ix + iy]
+
+
+def _weights_as(arrays, dtype):
+    """A rule's arrays with its weights (the float arrays) in ``dtype``."""
+    return tuple(np.ascontiguousarray(a, dtype=dtype) if a.dtype.kind == "f" else a
+                 for a in arrays)
+
+
+class _SingleWeights:
+    """A stencil's weights in float for the single-precision loops, copied again whenever
+    the operator changed (``refresh``, at the PC's set-up)."""
+
+    def __init__(self, stencil):
+        self.stencil = stencil
+        self.diag = np.zeros(stencil.diag.shape, dtype=np.float32)
+        self.forward = np.zeros(stencil.forward.shape, dtype=np.float32)
+        self.common = np.zeros(stencil.common.shape, dtype=np.float32)
+
+    def refresh(self, rows):
+        """Copy the weights of ghosted rows ``rows`` (a slice)."""
+        owned = slice(max(rows.start - 1, 0), max(rows.stop - 1, 0))
+        for mine, its in ((self.diag[owned], self.stencil.diag[owned]),
+                          (self.forward[:, rows], self.stencil.forward[:, rows]),
+                          (self.common, self.stencil.common)):
+            np.copyto(mine, its, casting="same_kind")
+
+    def weight_args(self):
+        """The loops' leading arguments, as StencilOperator.weight_args gives them."""
+        nxo, nyo, *_, runs, k = self.stencil.weight_args()
+        return (nxo, nyo, self.diag.ctypes.data, *(plane.ctypes.data for plane in self.forward),
+                self.common.ctypes.data, runs, k)
 
 
 def install(pc, multigrid, fine):
@@ -177,8 +216,10 @@ class FusedVCycle:
     StencilOperator; the fused levels are the finest and the coarse levels below it that
     have a stencil; ``inner`` is the PCMG on the levels below those."""
 
-    def __init__(self, multigrid, fine, omega=None):
+    def __init__(self, multigrid, fine, omega=None, in_single=None):
         self.omega = damping() if omega is None else float(omega)
+        self.in_single = single() if in_single is None else bool(in_single)
+        dtype = np.float32 if self.in_single else float
         levels = multigrid.levels                        # coarsest first
         finest = len(levels) - 1
         stencils = {finest: fine, **{l: s for l, s in enumerate(multigrid.stencils)
@@ -188,15 +229,23 @@ class FusedVCycle:
         while fused[-1] - 1 in stencils and fused[-1] - 1 > 1:
             fused.append(fused[-1] - 1)
         self.stencils = [stencils[l] for l in fused]
-        self.patches = [_Patch(s.ring, ("b", "x", "r", "w")) for s in self.stencils]
-        self.transfers = [_Transfer(multigrid.rules[l - 1], levels[l], levels[l - 1])
+        self.weights = [_SingleWeights(s) if self.in_single else s for s in self.stencils]
+        self.patches = [_Patch(s.ring, ("b", "x", "r", "w"), dtype) for s in self.stencils]
+        self.transfers = [_Transfer(multigrid.rules[l - 1], levels[l], levels[l - 1], dtype)
                           for l in fused]
+        suffix = "_single" if self.in_single else ""
+        self.down, self.post, self.restrict, self.interpolate = (
+            getattr(LIBRARY, name + suffix)
+            for name in ("mg_down", "mg_post", "mg_restrict", "mg_interpolate"))
+        self.post_out = LIBRARY.mg_post_single_out if self.in_single else LIBRARY.mg_post
         self.top = fused[-1] - 1                         # the inner PCMG's finest level
         layout = ghosted_layout(levels[self.top])
         self.inner_ring = RingExchange(layout)
         layout.destroy()
-        self.inner_patch = _Patch(self.inner_ring, ("x",))
+        self.inner_patch = _Patch(self.inner_ring, ("x",), dtype)
         self.inner_b = levels[self.top].createGlobalVec()
+        # the last fused level's restriction, before it goes into the inner PCMG's vector
+        self.inner_b_fused = np.zeros(self.inner_b.getLocalSize(), dtype=dtype)
         self.inner_x = self.inner_b.duplicate()
         self.inner = PETSc.PC().create(comm=levels[0].getComm())
         self.inner.setOptionsPrefix(PREFIX)
@@ -208,6 +257,7 @@ class FusedVCycle:
             self.inner.getMGSmoother(level).setFromOptions()
         self.multigrid = multigrid
         self._w_common = [0.0] * len(self.stencils)
+        self._set_up_omega = None
 
     def levels(self):
         """How many levels are fused (the rest are the inner PCMG's)."""
@@ -216,9 +266,19 @@ class FusedVCycle:
     # ---- petsc4py's Python-PC interface --------------------------------------------------
 
     def setUp(self, pc):
-        """After the operator changed: the smoothers' omega / diag, the inner PCMG."""
+        """After the operator changed: the smoothers' omega / diag where the weights changed
+        (everywhere after a read of the operator or a change of omega), the inner PCMG."""
+        everywhere, self._set_up_omega = self.omega != self._set_up_omega, self.omega
         for level, (stencil, patch) in enumerate(zip(self.stencils, self.patches)):
-            patch.ring.load(self.omega * (1.0 / stencil.diag.ravel()), patch.arrays["w"])
+            changed = stencil.take_changed_rows()
+            rows = slice(0, patch.nyo + 2) if changed is None or everywhere else \
+                slice(*changed)
+            if self.in_single:
+                self.weights[level].refresh(rows)
+            owned = slice(max(rows.start - 1, 0), min(max(rows.stop - 1, 0), patch.nyo))
+            w = patch.arrays["w"].reshape(patch.nyo + 2, patch.s)
+            w[owned.start + 1:owned.stop + 1, 1:-1] = self.omega * (1.0 / stencil.diag[owned])
+            patch.exchange("w")
             # the regular nodes' w, by the same operations as theirs (the same bits)
             self._w_common[level] = float((self.omega * (1.0 / stencil.common[:1]))[0])
         self.inner.setUp()
@@ -228,39 +288,42 @@ class FusedVCycle:
         patch = self.patches[0]
         patch.load("b", b)
         with y as out:
-            self._cycle(0, _address(out), patch.nxo)
+            self._cycle(0, _address(out), patch.nxo, self.post_out)
 
     # ---- the cycle ---------------------------------------------------------------------
 
-    def _cycle(self, level, out, out_stride):
+    def _cycle(self, level, out, out_stride, post):
         """The V-cycle from ``level`` (0: the finest) down, its b in the patch: x left at
-        ``out`` (row length ``out_stride``)."""
+        ``out`` (row length ``out_stride``) by the loop ``post``."""
         patch, transfer = self.patches[level], self.transfers[level]
-        weights, w_common = self.stencils[level].weight_args(), self._w_common[level]
-        LIBRARY.mg_down(*weights, w_common, patch.address("w"), patch.address("b"),
-                        patch.address("x"), patch.address("r"))
+        weights, w_common = self.weights[level].weight_args(), self._w_common[level]
+        self.down(*weights, w_common, patch.address("w"), patch.address("b"),
+                  patch.address("x"), patch.address("r"))
         patch.exchange("r")
         coarse = self._coarse_correction(level, transfer, patch)
-        LIBRARY.mg_interpolate(patch.nxo, patch.nyo, *transfer.interpolate_args, *coarse,
-                               *patch.interior("x"))
+        self.interpolate(patch.nxo, patch.nyo, *transfer.interpolate_args, *coarse,
+                         *patch.interior("x"))
         patch.exchange("x")
-        LIBRARY.mg_post(*weights, w_common, patch.address("w"), patch.address("b"),
-                        patch.address("x"), out, out_stride)
+        post(*weights, w_common, patch.address("w"), patch.address("b"), patch.address("x"),
+             out, out_stride)
 
     def _coarse_correction(self, level, transfer, patch):
         """Restrict the level's residual, cycle on the coarse level (fused or the inner
         PCMG): (address, row length) of the coarse correction's patch, its ring filled."""
         if level + 1 < len(self.patches):
             coarse = self.patches[level + 1]
-            LIBRARY.mg_restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
-                                patch.address("r"), patch.s, *coarse.interior("b"))
+            self.restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
+                          patch.address("r"), patch.s, *coarse.interior("b"))
             coarse.exchange("b")
-            self._cycle(level + 1, *coarse.interior("r"))
+            self._cycle(level + 1, *coarse.interior("r"), self.post)
             coarse.exchange("r")
             return coarse.address("r"), coarse.s
         with self.inner_b as values:
-            LIBRARY.mg_restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
-                                patch.address("r"), patch.s, _address(values), transfer.nxc)
+            into = values if not self.in_single else self.inner_b_fused
+            self.restrict(transfer.nxc, transfer.nyc, *transfer.restrict_args,
+                          patch.address("r"), patch.s, _address(into), transfer.nxc)
+            if self.in_single:
+                values[:] = into
         self.inner.apply(self.inner_b, self.inner_x)
         self.inner_patch.load("x", self.inner_x)
         return self.inner_patch.address("x"), self.inner_patch.s

@@ -169,6 +169,7 @@ class StencilOperator:
         self.runs = np.zeros((self.owned_shape[0], 1 + 2 * RUNS_PER_ROW), dtype=np.intp)
         self._mat = None
         self._changed = None           # ghosted rows changed since take_changed_rows: all
+        self._weight_args = None
 
     # ---- the weights -------------------------------------------------------------------
 
@@ -290,11 +291,16 @@ class StencilOperator:
         return float(np.sum(hi - lo)) / max(1, self.diag.size)
 
     def weight_args(self):
-        """The C loops' leading arguments: sizes, diag, the forward planes, c, runs, K."""
-        e, n, ne, nw = self.forward
-        return (self.owned_shape[1], self.owned_shape[0], self.diag.ctypes.data,
-                e.ctypes.data, n.ctypes.data, ne.ctypes.data, nw.ctypes.data,
-                self.common.ctypes.data, self.runs.ctypes.data, RUNS_PER_ROW)
+        """The C loops' leading arguments: sizes, diag, the forward planes, c, runs, K (the
+        arrays are changed in place only, so their addresses are taken once: numpy's
+        ``ctypes`` attribute costs microseconds a call, and a V-cycle makes dozens)."""
+        if self._weight_args is None:
+            e, n, ne, nw = self.forward
+            self._weight_args = (self.owned_shape[1], self.owned_shape[0],
+                                 self.diag.ctypes.data, e.ctypes.data, n.ctypes.data,
+                                 ne.ctypes.data, nw.ctypes.data, self.common.ctypes.data,
+                                 self.runs.ctypes.data, RUNS_PER_ROW)
+        return self._weight_args
 
     def _exchange(self, forward):
         """The forward weights over the ghosted patch: a neighbour's backward entries (the

@@ -67,6 +67,10 @@ class _Patch:
         self.nyo, self.nxo = ring.shape[0] - 2, ring.shape[1] - 2
         self.s = self.nxo + 2
         self.arrays = {name: np.zeros(ring.shape, dtype=dtype).ravel() for name in names}
+        # taken once: the arrays are only written in place
+        self._addresses = {name: _address(a) for name, a in self.arrays.items()}
+        self._interiors = {name: (_address(a, self.s + 1), self.s)
+                           for name, a in self.arrays.items()}
 
     def exchange(self, name):
         """Fill the ring of vector ``name`` from the neighbours' owned nodes."""
@@ -78,10 +82,10 @@ class _Patch:
 
     def interior(self, name):
         """(address of the first owned node of ``name``, row length)."""
-        return _address(self.arrays[name], self.s + 1), self.s
+        return self._interiors[name]
 
     def address(self, name):
-        return _address(self.arrays[name])
+        return self._addresses[name]
 
 
 def single():
@@ -146,6 +150,7 @@ class _SingleWeights:
         self.diag = np.zeros(stencil.diag.shape, dtype=np.float32)
         self.forward = np.zeros(stencil.forward.shape, dtype=np.float32)
         self.common = np.zeros(stencil.common.shape, dtype=np.float32)
+        self._args = None
 
     def refresh(self, rows):
         """Copy the weights of ghosted rows ``rows`` (a slice)."""
@@ -157,9 +162,12 @@ class _SingleWeights:
 
     def weight_args(self):
         """The loops' leading arguments, as StencilOperator.weight_args gives them."""
-        nxo, nyo, *_, runs, k = self.stencil.weight_args()
-        return (nxo, nyo, self.diag.ctypes.data, *(plane.ctypes.data for plane in self.forward),
-                self.common.ctypes.data, runs, k)
+        if self._args is None:
+            nxo, nyo, *_, runs, k = self.stencil.weight_args()
+            self._args = (nxo, nyo, self.diag.ctypes.data,
+                          *(plane.ctypes.data for plane in self.forward),
+                          self.common.ctypes.data, runs, k)
+        return self._args
 
 
 def install(pc, multigrid, fine):

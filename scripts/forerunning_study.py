@@ -249,13 +249,14 @@ def grid_verdicts(ratios):
                 judged += f" (no dt spread at {grids[-1] * 1e3:.3g} mm)"
             out.append({"variant": variant, "measure": measure, "grids": grids,
                         "factors": factors, "values": by, "estimate": estimate,
-                        "verdict": judged})
+                        "verdict": judged, "extrapolated": main[-3:]})
     return out
 
 
 def verdict_markdown(verdicts):
     lines = ["| variant | saturated / dry | ratio at dx [mm] (dt auto / spread over dt) | "
-             "order | Richardson limit +- GCI | verdict on \"saturated further\" |",
+             "order (of the grids [mm]) | Richardson limit +- GCI | "
+             "verdict on \"saturated further\" |",
              "|---|---|---|---|---|---|"]
     for v in verdicts:
         cells = []
@@ -264,8 +265,10 @@ def verdict_markdown(verdicts):
             spread = f" [{min(at):.3f}, {max(at):.3f}]" if len(at) > 1 else ""
             cells.append(f"{dx * 1e3:.3g}: {cell(at[0], '.3f')}{spread}")
         e = v["estimate"]
+        used = "/".join(f"{dx * 1e3:.3g}" for dx in v["extrapolated"])
+        order = "-" if e is None else f"{e.order:.2f} ({used})"
         lines.append(f"| {v['variant']} | {v['measure'].replace('_', ' at ')} | "
-                     f"{'; '.join(cells)} | {'-' if e is None else format(e.order, '.2f')} | "
+                     f"{'; '.join(cells)} | {order} | "
                      f"{'not converged' if e is None else f'{e.limit:.3f} +- {e.gci:.3f}'} | "
                      f"{v['verdict']} |")
     return "\n".join(lines)

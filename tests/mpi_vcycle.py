@@ -82,10 +82,10 @@ def change_band(flow, step, sizes):
     step._build_system()
 
 
-def compare(fused, reference):
-    """{apply: largest relative difference of the PC applies, perturbed: the same with the
-    fused cycle's damping changed by PERTURBATION, iterations: [fused, reference],
-    solution: relative difference of the CG solutions}."""
+def compare(fused, reference, perturb=True):
+    """{apply: largest relative difference of the PC applies, perturbed (with ``perturb``):
+    the same with the fused cycle's damping changed by PERTURBATION, iterations: [fused,
+    reference], solution: relative difference of the CG solutions}."""
     pcs = [step.ksp.getPC() for step in (fused, reference)]
     for step in (fused, reference):
         step.ksp.setUp()
@@ -95,12 +95,14 @@ def compare(fused, reference):
     for _ in range(APPLIES):
         b.setRandom()
         worst = max(worst, apply_difference(pcs, b, y))
-    cycle = fused.vcycle
-    cycle.omega *= 1.0 + PERTURBATION
-    cycle.setUp(pcs[0])
-    perturbed = apply_difference(pcs, b, y)
-    cycle.omega /= 1.0 + PERTURBATION
-    cycle.setUp(pcs[0])
+    result = {"apply": worst}
+    if perturb:
+        cycle = fused.vcycle
+        cycle.omega *= 1.0 + PERTURBATION
+        cycle.setUp(pcs[0])
+        result["perturbed"] = apply_difference(pcs, b, y)
+        cycle.omega /= 1.0 + PERTURBATION
+        cycle.setUp(pcs[0])
     iterations = []
     for step, x in zip((fused, reference), y):
         x.set(0.0)
@@ -108,37 +110,16 @@ def compare(fused, reference):
         iterations.append(step.ksp.getIterationNumber())
     scale = y[1].norm()
     y[0].axpy(-1.0, y[1])
-    result = {"apply": worst, "perturbed": perturbed, "iterations": iterations,
-              "solution": y[0].norm() / scale}
+    result.update(iterations=iterations, solution=y[0].norm() / scale)
     for vec in [b] + y:
         vec.destroy()
     return result
 
 
 def compare_single(single, reference):
-    """{apply: largest relative difference of the single-precision cycle's applies from
-    PCMG's, iterations: [single, reference], solution: relative difference of the CG
-    solutions}."""
-    pcs = [step.ksp.getPC() for step in (single, reference)]
-    for step in (single, reference):
-        step.ksp.setUp()
-    b = single.A.createVecLeft()
-    y = [b.duplicate(), b.duplicate()]
-    worst = 0.0
-    for _ in range(APPLIES):
-        b.setRandom()
-        worst = max(worst, apply_difference(pcs, b, y))
-    iterations = []
-    for step, x in zip((single, reference), y):
-        x.set(0.0)
-        step.ksp.solve(b, x)
-        iterations.append(step.ksp.getIterationNumber())
-    scale = y[1].norm()
-    y[0].axpy(-1.0, y[1])
-    result = {"apply": worst, "iterations": iterations, "solution": y[0].norm() / scale}
-    for vec in [b] + y:
-        vec.destroy()
-    return result
+    """``compare`` of the single-precision cycle with PCMG's, without the perturbation (a
+    change of 1e-9 in omega is below float's rounding)."""
+    return compare(single, reference, perturb=False)
 
 
 def apply_difference(pcs, b, y):

@@ -215,15 +215,14 @@ def event_measures(h, events):
 
 
 def claim(rows):
-    """Saturated / dry of each of RATIOS (length_ratio and front_ratio: at 1 ms) and whether
-    the saturated crack is further at 1 ms."""
+    """Saturated / dry of each of RATIOS and whether the saturated crack is further at
+    1 ms."""
     by_case = {r["case"]: r for r in rows}
     dry, wet = by_case.get("dry"), by_case.get("saturated")
     if not dry or not wet or "crack_1ms" not in dry or "crack_1ms" not in wet:
         return None
     ratios = {m: wet[m] / dry[m] if dry[m] else float("nan") for m in RATIOS}
-    return dict(ratios, length_ratio=ratios["crack_1ms"], front_ratio=ratios["front_1ms"],
-                holds=bool(ratios["crack_1ms"] > 1.0))
+    return dict(ratios, holds=bool(ratios["crack_1ms"] > 1.0))
 
 
 def grid_verdicts(ratios):
@@ -369,8 +368,8 @@ def markdown(rows, claims):
         if c is None:
             lines.append(f"| {variant} | {what} | - | - | - |")
         else:
-            lines.append(f"| {variant} | {what} | {c['length_ratio']:.3f} | "
-                         f"{c['front_ratio']:.3f} | {'yes' if c['holds'] else 'no'} |")
+            lines.append(f"| {variant} | {what} | {c['crack_1ms']:.3f} | "
+                         f"{c['front_1ms']:.3f} | {'yes' if c['holds'] else 'no'} |")
     return "\n".join(lines)
 
 
@@ -386,7 +385,7 @@ def plot_ratios(path, ratios):
         by_dx = {}
         for (name, dx, factor), c in ratios.items():
             if name == variant and c is not None:
-                by_dx.setdefault(dx, []).append((factor, c["length_ratio"]))
+                by_dx.setdefault(dx, []).append((factor, c["crack_1ms"]))
         if not by_dx:
             continue
         grids = sorted(by_dx)

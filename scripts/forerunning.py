@@ -27,14 +27,12 @@ CASES = [("forerunning-dry", "case 1: dry, crack-face pressure"),
 
 def run_case(scene, outdir, ranks, overrides):
     """(summary, times, crack lengths, damage fronts) of one case; a finished run of the same
-    scene in ``outdir`` is read again, not repeated."""
+    scene in ``outdir`` is read again, not repeated, and a killed one continued."""
     from pdflow.io import read_run
-    from pdflow.scene import load_scene
-    from pdflow.verification.runs import finished_run, run_pdflow
-    if finished_run(outdir, load_scene(scene, overrides)) is None:
-        run = run_pdflow(outdir, scene, overrides, timeout=24 * 3600, ranks=ranks)
-        if run.returncode != 0:
-            raise RuntimeError(f"{run.command}: {run.exit_text()}")
+    from pdflow.verification.runs import study_run
+    run = study_run(outdir, scene, overrides, ranks)
+    if run.returncode != 0:
+        raise RuntimeError(f"{run.command}: {run.exit_text()}")
     done = read_run(outdir)
     h = done.history
     return done.summary, h["time"], h["crack_length"], h["damage_front"]

@@ -8,7 +8,7 @@ forerunning events (edge damage apart), mean tip speed, the largest pore pressur
 crack line ahead of the main tip at 1 ms, wall time; per variant the saturated/dry ratio of
 crack length and damage front at 1 ms and whether the paper's claim "the saturated crack runs
 further than the dry one under the same load" holds. Writes OUTDIR/study.csv and
-OUTDIR/study.md; runs that finished are read again.
+OUTDIR/study.md; runs that finished are read again, killed ones continued from their checkpoint.
 
 The study has a resolution axis and a time-step axis: ``--dx`` takes several grids and
 ``--dt-factors`` several steps as fractions of time.dt = auto's (1: the stable bound's 0.9,
@@ -44,7 +44,7 @@ sys.path.insert(0, str(ROOT))
 
 from pdflow.analysis.fronts import value_at  # noqa: E402
 from pdflow.scene import load_scene  # noqa: E402
-from pdflow.verification.runs import finished_run, first_run, run_pdflow  # noqa: E402
+from pdflow.verification.runs import finished_run, first_run, study_run  # noqa: E402
 
 CASES = (("dry", "forerunning-dry"), ("saturated", "forerunning-saturated"),
          ("injection", "forerunning-injection"))
@@ -139,7 +139,7 @@ def run_one(out, scene_name, overrides, ranks, read_only=False):
         return found, found.summary()
     if read_only:
         return None, {"status": "not run"}
-    run = run_pdflow(out, scene_name, overrides, timeout=24 * 3600, ranks=ranks)
+    run = study_run(out, scene_name, overrides, ranks, observers_may_differ=True)
     summary = run.summary() or {"status": f"exit {run.returncode}: {run.error_line()[:200]}"}
     if run.returncode == 2:
         summary = {"status": f"refused: {run.error_line()[:200]}"}

@@ -10,7 +10,8 @@ and the effective toughness: the K whose similarity solution is as long as the r
     python scripts/kgd_regimes.py kgd-toughness [-o pdflow-out/kgd-regimes] [--ranks 2]
         [--cases 0.01:2 0.005:2 0.01:3] [--scales 1 1.5] [--data CSV] [--figure PNG]
 
-Finished runs are read again (same scene hash); prints a Markdown table.
+Finished runs are read again (same scene hash), killed ones continued from their checkpoint;
+prints a Markdown table.
 """
 
 import argparse
@@ -25,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification import fracture  # noqa: E402
-from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
+from pdflow.verification.runs import study_run  # noqa: E402
 
 #: (label, history column, exact key, exponent of t of both vertices)
 QUANTITIES = (("l (broken bonds)", "crack_length", "l", 2.0 / 3.0),
@@ -56,8 +57,7 @@ def run_case(name, outdir, dx, m_r, scale, ranks):
     scene = load_scene(name, overrides)
     out = outdir / f"{name}-dx{dx:.4g}-m{m_r:g}" if scale == 1.0 else \
         outdir / f"{name}-dx{dx:.4g}-m{m_r:g}-body{scale:g}"
-    run = finished_run(out, scene) or run_pdflow(out, name, overrides, timeout=24 * 3600,
-                                                 ranks=ranks)
+    run = study_run(out, name, overrides, ranks)
     if run.returncode != 0:
         raise SystemExit(f"{out}: {run.exit_text()}")
     return run, scene, scale

@@ -14,7 +14,8 @@ the uniaxial-strain one, and the table adds the run over a rigid skeleton's esti
 Each run is K:DX, a permeability [m^2] and a grid [m]; the default's second rock has ten
 times the permeability, a diffusion length of about 0.4 times the crack: beyond Carter.
 
-Finished runs are read again (same scene hash); prints a Markdown table.
+Finished runs are read again (same scene hash), killed ones continued from their checkpoint;
+prints a Markdown table.
 """
 
 import argparse
@@ -28,8 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from pdflow.io import read_run  # noqa: E402
-from pdflow.scene import load_scene  # noqa: E402
-from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
+from pdflow.verification.runs import study_run  # noqa: E402
 
 SCENE = "kgd-leakoff"
 #: the history's ratio is also reported at these times [s]
@@ -38,11 +38,9 @@ TIMES = (3.0e-3, 6.0e-3, 1.2e-2)
 
 def run_case(outdir, name, dx, k, ranks):
     overrides = [f"grid.dx={dx}", f"flow.permeability={k}"]
-    scene = load_scene(name, overrides)
     prefix = "" if name == SCENE else f"{name}-"
     out = outdir / f"{prefix}dx{dx:.4g}-k{k:.3g}"
-    run = finished_run(out, scene) or run_pdflow(out, name, overrides, timeout=24 * 3600,
-                                                 ranks=ranks)
+    run = study_run(out, name, overrides, ranks)
     if run.returncode != 0:
         raise SystemExit(f"{out}: {run.exit_text()}")
     return out, run.wall

@@ -8,7 +8,8 @@ against G_c. One table (Markdown and CSV), figures, and error against run time.
                                       [--only sneddon griffith griffith-tension kgd]
 
 --quick runs the coarsest grid only. A run whose summary.json says it finished, for the same
-resolved scene, is read again instead of repeated (delete its folder to redo it).
+resolved scene, is read again instead of repeated (delete its folder to redo it); one killed
+after a checkpoint is continued.
 """
 
 import argparse
@@ -23,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from pdflow.scene import load_scene  # noqa: E402
 from pdflow.verification import fracture  # noqa: E402
-from pdflow.verification.runs import finished_run, run_pdflow  # noqa: E402
+from pdflow.verification.runs import study_run  # noqa: E402
 
 GRIDS = {"sneddon": (0.01, 0.005, 0.0025), "griffith": (0.01, 0.005, 0.0025),
          "griffith-tension": (0.01, 0.005, 0.0025),
@@ -64,10 +65,7 @@ def run_case(outdir, name, dx, model, ranks, m_r=None):
     overrides = overrides_of(name, dx, model, m_r)
     scene = load_scene(name, overrides)
     out = outdir / (f"{name}-{model or 'default'}-dx{dx:g}" + (f"-m{m_r:g}" if m_r else ""))
-    found = finished_run(out, scene)
-    if found is not None:
-        return found, scene
-    run = run_pdflow(out, name, overrides, timeout=24 * 3600, ranks=ranks)
+    run = study_run(out, name, overrides, ranks)
     if run.returncode not in (0, 3):
         raise RuntimeError(f"{run.command}: {run.exit_text()}")
     return run, scene

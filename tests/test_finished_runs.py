@@ -31,6 +31,16 @@ def test_the_same_scene_is_found_either_way(tmp_path):
     assert finished_run(out, wanted, observers_may_differ=True) is not None
 
 
+def test_a_run_that_checkpointed_is_taken_either_way(tmp_path):
+    """A checkpoint is written beside the run and changes none of its outputs."""
+    out = finished(tmp_path, STUDY + ["output.checkpoint_every=2000"])
+    wanted = load_scene("forerunning-saturated", STUDY)
+    assert finished_run(out, wanted) is not None
+    assert finished_run(out, wanted, observers_may_differ=True) is not None
+    assert finished_run(out, load_scene("forerunning-saturated", STUDY + [
+        "output.checkpoint_every=10"])) is not None
+
+
 def test_a_run_with_richer_observers_is_taken_only_when_allowed(tmp_path):
     out = finished(tmp_path, STUDY + [
         "output.damage_map_times=[4e-5,1e-3]", "output.pressure_map_times=[2.5e-4]",

@@ -18,6 +18,7 @@ import pytest
 
 from conftest import ROOT, mpi_env
 from pdflow.io.fields import read_field
+from pdflow.scene import load_scene
 
 # dt = 0.81 of the stable bound, given rather than auto so that the steps below stay put
 DRY = ["forerunning-dry", "--set", "grid.dx=0.005", "--set", "time.dt=1.6e-6",
@@ -278,3 +279,37 @@ def test_a_finished_run_is_recognised_and_its_checkpoint_removed(pdflow, tmp_pat
     assert "this run has finished" in result.stdout
     assert {path.name: (path.stat().st_mtime_ns, path.read_bytes())
             for path in tmp_path.iterdir() if path.is_file()} == files
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+def test_a_study_run_killed_with_its_session_continues_from_its_checkpoint(tmp_path,
+                                                                          monkeypatch):
+    """study_run (the studies' scripts) continues a run killed after a checkpoint instead of
+    making it again, ends with the history of an uninterrupted run, reads a finished run
+    again, and makes afresh a run whose folder holds a checkpoint of another scene."""
+    from pdflow.verification import runs
+    monkeypatch.setattr(runs, "STUDY_CHECKPOINT_EVERY", 65)
+    scene, overrides = DRY[0], [text for text in DRY[1:] if text != "--set"]
+    killed, reference = tmp_path / "killed", tmp_path / "reference"
+    kill_after_checkpoint(DRY + ["--set", "output.checkpoint_every=65"], 2, killed,
+                          tmp_path / "killed.log", after_outputs=2)
+
+    continued = runs.study_run(killed, scene, overrides, ranks=2)
+    assert continued.returncode == 0, continued.stderr
+    assert "continuing from" in continued.stdout and "step 65," in continued.stdout
+    made = runs.study_run(reference, scene, overrides, ranks=2)
+    assert made.returncode == 0 and "continuing from" not in made.stdout
+    assert (killed / "history.csv").read_text() == (reference / "history.csv").read_text()
+    assert not (killed / "checkpoint.h5").exists()
+
+    again = runs.study_run(killed, scene, overrides, ranks=2)
+    assert again.args == [] and again.returncode == 0          # read, not run
+
+    other = tmp_path / "other"
+    kill_after_checkpoint(DRY + ["--set", "output.checkpoint_every=65"], 2, other,
+                          tmp_path / "other.log")
+    tougher = overrides + ["fracture.G_c=2.0"]
+    fresh = runs.study_run(other, scene, tougher, ranks=2)
+    assert fresh.returncode == 0 and "continuing from" not in fresh.stdout, fresh.stderr
+    assert runs.finished_run(other, load_scene(scene, tougher)) is not None

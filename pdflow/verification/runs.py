@@ -115,16 +115,35 @@ OBSERVER_ONLY = ("damage_map_times", "pressure_map_times", "progress_every",
                  "checkpoint_every", "check_every")
 
 
+#: a study's run writes a checkpoint this often (steps), so that a run killed with its
+#: session or at a job's wall time continues where it was (``study_run``)
+STUDY_CHECKPOINT_EVERY = 2000
+
+
 def solution_hash(scene):
     """scene_hash of ``scene`` with its OBSERVER_ONLY outputs blanked and its output times
     cut to the last: equal for two scenes whose runs give the same history and last fields."""
+    scene = _blanked(scene, OBSERVER_ONLY)
+    scene["output"]["times"] = sorted(scene["output"]["times"])[-1:]
+    return _hash(scene)
+
+
+def outputs_hash(scene):
+    """scene_hash of ``scene`` but for how often it checkpoints: equal for two scenes whose
+    runs give the same outputs (a checkpoint is written beside the run, changing nothing)."""
+    return _hash(_blanked(scene, ("checkpoint_every",)))
+
+
+def _blanked(scene, names):
     import copy
-    from pdflow.io import checkpoint
     scene = copy.deepcopy(scene)
-    output = scene["output"]
-    for name in OBSERVER_ONLY:
-        output[name] = None
-    output["times"] = sorted(output["times"])[-1:]
+    for name in names:
+        scene["output"][name] = None
+    return scene
+
+
+def _hash(scene):
+    from pdflow.io import checkpoint
     return checkpoint.scene_hash(scene)
 
 
@@ -145,10 +164,38 @@ def finished_run(out, scene, observers_may_differ=False):
         today = scene_today(Path(out))
         if today is None:
             return None
-        same = solution_hash if observers_may_differ else checkpoint.scene_hash
+        same = solution_hash if observers_may_differ else outputs_hash
         if same(today) != same(scene):
             return None
     return Run([], Path(out), 0, "", "", summary["wall_time"])
+
+
+def study_run(out, name, overrides=(), ranks=1, observers_may_differ=False,
+              timeout=24 * 3600):
+    """A study's run of scene ``name`` under ``overrides`` in ``out``: read again if ``out``
+    holds it finished (``finished_run``), continued with ``--restart`` if ``out`` holds a
+    checkpoint of it (a run killed with its session, a job past its wall time), else made
+    afresh; it checkpoints every STUDY_CHECKPOINT_EVERY steps."""
+    from pdflow.scene import load_scene
+    overrides = list(overrides) + [f"output.checkpoint_every={STUDY_CHECKPOINT_EVERY}"]
+    scene = load_scene(name, overrides)
+    found = finished_run(out, scene, observers_may_differ)
+    if found is not None:
+        return found
+    resume = checkpoint_of(out) == _hash(scene)
+    if not resume:
+        (Path(out) / "checkpoint.h5").unlink(missing_ok=True)
+    return run_pdflow(out, name, overrides, ["--restart"] if resume else [], timeout, ranks)
+
+
+def checkpoint_of(out):
+    """The scene hash of ``out``'s checkpoint, or None if it has none that reads."""
+    import h5py
+    try:
+        with h5py.File(Path(out) / "checkpoint.h5", "r") as f:
+            return str(f.attrs["scene_sha256"])
+    except (OSError, KeyError):
+        return None
 
 
 def scene_today(out):

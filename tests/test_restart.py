@@ -6,6 +6,7 @@ outputs (exit 4), and a checkpoint of another scene is refused (exit 2)."""
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -294,6 +295,8 @@ def test_a_study_run_killed_with_its_session_continues_from_its_checkpoint(tmp_p
     killed, reference = tmp_path / "killed", tmp_path / "reference"
     kill_after_checkpoint(DRY + ["--set", "output.checkpoint_every=65"], 2, killed,
                           tmp_path / "killed.log", after_outputs=2)
+    other = tmp_path / "other"
+    shutil.copytree(killed, other)
 
     continued = runs.study_run(killed, scene, overrides, ranks=2)
     assert continued.returncode == 0, continued.stderr
@@ -306,9 +309,6 @@ def test_a_study_run_killed_with_its_session_continues_from_its_checkpoint(tmp_p
     again = runs.study_run(killed, scene, overrides, ranks=2)
     assert again.args == [] and again.returncode == 0          # read, not run
 
-    other = tmp_path / "other"
-    kill_after_checkpoint(DRY + ["--set", "output.checkpoint_every=65"], 2, other,
-                          tmp_path / "other.log")
     tougher = overrides + ["fracture.G_c=2.0"]
     fresh = runs.study_run(other, scene, tougher, ranks=2)
     assert fresh.returncode == 0 and "continuing from" not in fresh.stdout, fresh.stderr

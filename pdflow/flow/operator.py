@@ -167,6 +167,7 @@ class StencilOperator:
         self.forward = np.zeros((len(FORWARD),) + self.ghost_shape)
         self.common = np.zeros(1 + len(FORWARD))      # diag, e, n, ne, nw of a regular node
         self.runs = np.zeros((self.owned_shape[0], 1 + 2 * RUNS_PER_ROW), dtype=np.intp)
+        self._regular = np.zeros(self.owned_shape, dtype=bool)     # the nodes self.runs hold
         self._mat = None
         self._changed = None           # ghosted rows changed since take_changed_rows: all
         self._weight_args = None
@@ -269,13 +270,17 @@ class StencilOperator:
         """The regular runs of owned rows start..stop-1 (nothing regular unless
         ``regular_runs``)."""
         rows = slice(start, stop)
-        self.runs[rows] = 0
         if not self.regular_runs or stop <= start:
+            self.runs[rows] = 0
             return
         d, e, n, ne, nw = self.common
         regular = np.ones((stop - start, self.owned_shape[1]), dtype=bool)
         for weights, value in zip(self._nine_weights(rows), (d, e, e, n, n, ne, ne, nw, nw)):
             regular &= weights == value
+        if np.array_equal(regular, self._regular[rows]):
+            return                      # the runs are a function of the mask alone
+        self._regular[rows] = regular
+        self.runs[rows] = 0
         edges = np.diff(np.pad(regular, ((0, 0), (1, 1))).astype(np.int8), axis=1)
         for j, row_edges in enumerate(edges, start):
             lo, hi = np.flatnonzero(row_edges == 1), np.flatnonzero(row_edges == -1)

@@ -447,9 +447,11 @@ def main():
     parser.add_argument("--dx", type=float, nargs="+", default=[0.005])
     parser.add_argument("--dt-factors", type=float, nargs="+", default=[1.0],
                         help="time steps as fractions of time.dt = auto's")
-    parser.add_argument("--only", nargs="*", default=list(VARIANTS))
+    parser.add_argument("--only", nargs="*", default=list(VARIANTS), choices=list(VARIANTS),
+                        metavar="VARIANT", help=f"the variants: {', '.join(VARIANTS)}")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--cases", nargs="*", default=[case for case, _ in CASES],
+                        choices=[case for case, _ in CASES],
                         help="the cases to run (the claim needs dry and saturated)")
     parser.add_argument("--data", help="also write the convergence table here")
     parser.add_argument("--compare", metavar="CSV",

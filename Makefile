@@ -1,6 +1,7 @@
 # pdflow: `make run` sets up (if needed) and runs the default scene on 2 ranks;
-# `make test` sets up (if needed) and runs the test suite (serial and MPI tests);
-# `make test-fast` the same without the tests marked slow.
+# `make test` sets up (if needed) and runs the test suite (serial and MPI tests), the serial
+# tests in a pytest process a core (scripts/run_tests.py); `make test-fast` the same without
+# the tests marked slow.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 NP ?= 2
@@ -17,11 +18,11 @@ run: setup
 	. $(VENV)/bin/activate && mpirun -n $(NP) python -m pdflow run $(SCENE)
 
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) scripts/run_tests.py tests
 
 # the suite without the tests marked slow (long runs, most MPI runs): for a development loop
 test-fast: setup
-	$(PY) -m pytest -q -m "not slow" tests
+	$(PY) scripts/run_tests.py -m "not slow" tests
 
 doctor: setup
 	. $(VENV)/bin/activate && mpirun -n $(NP) python -m pdflow doctor

@@ -39,6 +39,8 @@ def pytest_command(expression, extra, *options):
 def run_serial_part(jobs, expression, extra):
     """The tests not marked mpi in ``jobs`` processes sharing out the modules; their exit
     statuses (5, no test selected, is 0 for a process that found every module taken)."""
+    print(f"--- tests not marked mpi, in {jobs} pytest processes (each one's output when it "
+          f"ends)", flush=True)
     with tempfile.TemporaryDirectory(prefix="pdflow-test-claims-") as claims:
         processes = []
         for k in range(jobs):

@@ -223,6 +223,7 @@ def test_mpi_output_equals_the_function_at_every_node(mpi_outputs, label):
                                       mpi_job.displacement(i, j, t).reshape(-1, 2))
 
 
+@pytest.mark.mpi
 def test_mpi_outputs_are_identical_for_every_decomposition(mpi_outputs):
     reference = _contents(mpi_outputs["n1"])
     for label, path in mpi_outputs.items():

@@ -27,6 +27,7 @@ def elastic_wave(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.mpi
 def test_elastic_wave_travels_at_the_constrained_modulus_speed(elastic_wave):
     outdir, _ = elastic_wave
     wave = summary_of(outdir)["results"]["wave_speed"]
@@ -37,6 +38,7 @@ def test_elastic_wave_travels_at_the_constrained_modulus_speed(elastic_wave):
     assert far > near
 
 
+@pytest.mark.mpi
 def test_run_writes_summary_history_and_plots(elastic_wave):
     outdir, result = elastic_wave
     summary = summary_of(outdir)
@@ -54,6 +56,7 @@ def test_run_writes_summary_history_and_plots(elastic_wave):
     assert "step      500/500" in result.stdout
 
 
+@pytest.mark.mpi
 def test_xdmf_opens_with_meshio_and_values_equal_what_was_written(elastic_wave):
     outdir, _ = elastic_wave
     reader = meshio.xdmf.TimeSeriesReader(str(outdir / "fields.xdmf"))

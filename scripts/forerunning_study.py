@@ -512,8 +512,8 @@ def main():
     if args.data:
         Path(args.data).parent.mkdir(parents=True, exist_ok=True)
         write_csv(args.data, done, CONVERGENCE_COLUMNS)
-    if len(args.dx) > 1:
-        plot_ratios(outdir / "ratio_vs_dx.png", ratios)
+    if len(args.dx) > 1 and any(c is not None for c in ratios.values()):
+        plot_ratios(outdir / "ratio_vs_dx.png", ratios)     # none for case 3 alone
     text = markdown(rows, claims)
     if len(args.dx) > 1:
         text += "\n\n" + verdict_markdown(grid_verdicts(ratios))

@@ -104,3 +104,15 @@ def test_an_array_task_makes_the_run_the_assembly_reads(study):
     (line,) = study.task_lines(args)
     words = shlex.split(line)
     assert float(words[words.index("--dx") + 1]) == 1 / 600
+
+
+def test_a_study_of_case_3_alone_draws_no_ratio_figure(study, tmp_path, monkeypatch):
+    """Case 3 has no dry partner: its grids leave the ratio figure of another study alone."""
+    figure = tmp_path / "ratio_vs_dx.png"
+    figure.write_bytes(b"the figure of the study of cases 1 and 2")
+    monkeypatch.setattr("sys.argv", ["forerunning_study.py", "-o", str(tmp_path), "--cases",
+                                     "injection", "--only", "default", "--dx", "0.005",
+                                     "0.0025", "--read-only"])
+    assert study.main() == 0
+    assert figure.read_bytes() == b"the figure of the study of cases 1 and 2"
+    assert "| default | injection | 0.005 |" in (tmp_path / "study.md").read_text()

@@ -14,7 +14,7 @@ petsc4py.init([])
 
 import pytest  # noqa: E402
 
-import shards  # noqa: E402
+from shards import pytest_addoption, pytest_runtestloop  # noqa: E402, F401 (its hooks)
 from pdflow.flow.solver_options import install_flow_options  # noqa: E402
 
 # the flow solver's defaults, as the build step installs them for a run (tests that make a
@@ -22,16 +22,6 @@ from pdflow.flow.solver_options import install_flow_options  # noqa: E402
 install_flow_options({})
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def pytest_addoption(parser):
-    shards.add_option(parser)
-
-
-def pytest_runtestloop(session):
-    """With --claim-dir (scripts/run_tests.py), only the modules this process claims."""
-    directory = session.config.getoption("claim_dir")
-    return None if directory is None else shards.run_claimed_modules(session, directory)
 
 
 def pytest_configure(config):

@@ -1,4 +1,5 @@
-"""Test modules shared out among pytest processes that run at once (``scripts/run_tests.py``).
+"""Test modules shared out among pytest processes that run at once (``scripts/run_tests.py``):
+a plugin whose hooks tests/conftest.py takes.
 
 Each process collects the whole selection, then runs, a module at a time, the modules it
 claims first (an exclusive create of a file named after the module in ``--claim-dir``). So a
@@ -11,10 +12,16 @@ import os
 from itertools import groupby
 
 
-def add_option(parser):
+def pytest_addoption(parser):
     parser.addoption("--claim-dir", default=None, metavar="DIR",
                      help="run only the test modules this process claims first in DIR, "
                           "shared with the other processes of scripts/run_tests.py")
+
+
+def pytest_runtestloop(session):
+    """With --claim-dir, only the modules this process claims; else pytest's own loop."""
+    directory = session.config.getoption("claim_dir")
+    return None if directory is None else run_claimed_modules(session, directory)
 
 
 def module_of(item):

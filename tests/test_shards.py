@@ -14,14 +14,7 @@ TESTS = Path(__file__).resolve().parent
 CONFTEST = f"""
 import sys
 sys.path.insert(0, {str(TESTS)!r})
-import shards
-
-def pytest_addoption(parser):
-    shards.add_option(parser)
-
-def pytest_runtestloop(session):
-    directory = session.config.getoption("claim_dir")
-    return None if directory is None else shards.run_claimed_modules(session, directory)
+from shards import pytest_addoption, pytest_runtestloop
 """
 
 

@@ -21,7 +21,8 @@ import numpy as np
 from pdflow import health, observers, parallel
 from pdflow.analysis.consolidation import Column
 from pdflow.analysis.fracture_exact import rayleigh_speed
-from pdflow.coupling import DamageToFlow, FracturedPoroelastic, StaggeredPoroelastic
+from pdflow.coupling import (DamageToFlow, FracturedPoroelastic, ImplicitFracturedPoroelastic,
+                             ImplicitPoroelastic, StaggeredPoroelastic)
 from pdflow.errors import SceneError
 from pdflow.explicit import CentralDifference
 from pdflow.flow.domains import FractureFlow, stiffest_mix
@@ -110,10 +111,13 @@ def build_dynamic(scene, comm):
         model, flow_problem = CentralDifference(grid, solid, loads, dt, stages, damping), None
     else:
         frac = scene["fracture"]
+        implicit = ImplicitPoroelastic.coupling_factor(dt, solid.material.rho, grid.dx, damping) \
+            if implicit_coupling(scene) else None
         flow_problem = FlowProblem(grid, poro, flow, scene["boundaries"], dt,
                                    fractured=frac is not None,
                                    content_form=frac is not None and
-                                   frac["volume_coupling"] == "conserved")
+                                   frac["volume_coupling"] == "conserved",
+                                   implicit_factor=implicit)
         model = poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
                                   damping)
     return Simulation(scene, comm, grid, family, model, dt, bound,
@@ -124,11 +128,19 @@ def build_dynamic(scene, comm):
                       fields_written(scene), stages, initial_velocity(scene, grid))
 
 
+def implicit_coupling(scene):
+    """Whether the scene takes the coupling implicit in the pressure step."""
+    return scene["flow"] is not None and scene["flow"]["coupling_step"] == "implicit"
+
+
 def poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro, damping):
-    """The staggered model; with fracture, damage and opening update the flow's elements."""
+    """The staggered model (or the implicit coupling's, ``flow.coupling_step``); with
+    fracture, damage and opening update the flow's elements."""
     frac, flow = scene["fracture"], scene["flow"]
+    implicit = flow["coupling_step"] == "implicit"
     if frac is None:
-        return StaggeredPoroelastic(grid, solid, loads, dt, stages, flow_problem, damping)
+        model = ImplicitPoroelastic if implicit else StaggeredPoroelastic
+        return model(grid, solid, loads, dt, stages, flow_problem, damping)
     props = FractureFlow(c1=frac["c1"], c2=frac["c2"],
                          permeability_law=frac["permeability_law"],
                          reservoir_permeability=flow["permeability"],
@@ -138,8 +150,8 @@ def poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
                          volume_coupling=frac["volume_coupling"])
     damage_to_flow = DamageToFlow(grid, solid, flow_problem, props, crack_line(frac),
                                   frac["flow_update_every"], damage_band(frac, scene["grid"]))
-    return FracturedPoroelastic(grid, solid, loads, dt, stages, flow_problem, damage_to_flow,
-                                damping)
+    model = ImplicitFracturedPoroelastic if implicit else FracturedPoroelastic
+    return model(grid, solid, loads, dt, stages, flow_problem, damage_to_flow, damping)
 
 
 def damage_band(fracture_scene, grid):
@@ -162,10 +174,11 @@ def crack_line(fracture_scene):
 
 def stable_bound(scene, family, material, poro):
     """The bound for the stiffness the explicit step faces: undrained if saturated (with
-    fracture, that of the stiffest reservoir-to-fracture mix of the elements), and lowered
-    by the surface modes of the scene's sides (stability.surface_factor)."""
+    fracture, that of the stiffest reservoir-to-fracture mix of the elements), drained if
+    dry or under the implicit coupling, and lowered by the surface modes of the scene's sides
+    (stability.surface_factor)."""
     surface = surface_factor(family, material, scene["boundaries"])
-    if poro is None:
+    if poro is None or scene["flow"]["coupling_step"] == "implicit":
         return stable_step(family, material, surface)
     alpha, storage = poro.biot, poro.storage
     if scene["fracture"] is not None:

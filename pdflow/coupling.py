@@ -67,6 +67,11 @@ class StaggeredPoroelastic(CentralDifference):
         now = solid.dilatation(solid.ghosted_displacement(self.u))
         return self.alpha * self.grid.dx * self.grid.dx * self.area_share * (now - before)
 
+    def content_start(self):
+        """The displacement the flow row's increment starts from (u^{n-1}: the step reads
+        u^n - u^{n-1}), where a change of domain's content jump is taken."""
+        return self.u_previous
+
     def snapshot(self, v_minus, v_plus):
         return PoroSnapshot(self, v_minus, v_plus)
 
@@ -100,7 +105,7 @@ class FracturedPoroelastic(StaggeredPoroelastic):
 
     def advance(self, observe=None):
         with self.stages("Flow assembly"):
-            self.damage_to_flow.update(self.step_index, self.u_previous)
+            self.damage_to_flow.update(self.step_index, self.content_start())
         super().advance(observe)
 
     def checkpointed(self):
@@ -118,6 +123,88 @@ class FracturedPoroelastic(StaggeredPoroelastic):
     def resume(self, step_index):
         super().resume(step_index)
         self.damage_to_flow.resumed()
+
+
+class ImplicitPoroelastic(StaggeredPoroelastic):
+    """The coupling implicit in the pressure step (``flow.coupling_step: implicit``,
+    docs/design.md), beside the paper's staggered step. p^k is the pressure paired with u^k
+    (its flow row's increment is u^k - u^{k-1}); the momentum row at n takes Newmark's average
+    p_bar = (p^{n+1} + 2 p^n + p^{n-1}) / 4, so that the undrained stiffness is integrated by
+    the trapezoidal rule (no bound on dt from it, no numerical damping) and the explicit step
+    faces the drained solid only. A step: the solid's force at u^n and the known part of
+    p_bar's force, the prediction u*, the pressure solve (``ImplicitCouplingStep``), then the
+    force of p^{n+1} / 4."""
+
+    #: Newmark's beta: the weight of p^{n+1} in the momentum row's pressure
+    WEIGHT = 0.25
+
+    def __init__(self, grid, solid, loads, dt, stages, flow, damping=0.0):
+        super().__init__(grid, solid, loads, dt, stages, flow, damping)
+        self.u_star = self.u.duplicate()
+        self.p_known = flow.p.duplicate()
+        self._solving = False
+
+    @classmethod
+    def coupling_factor(cls, dt, rho, dx, damping):
+        """C of u^{n+1} = u* + C Q p^{n+1}: the central difference's dt^2 / rho per unit
+        volume dx^2, with the damped step's 1 / (1 + c dt / 2) and the weight of p^{n+1}."""
+        return cls.WEIGHT * dt * dt / ((1.0 + 0.5 * damping * dt) * rho * dx * dx)
+
+    def internal_force(self):
+        f = self.solid.force(self.u)
+        if not self._solving:
+            # a force outside a step (the start, an observation): the pressure as it stands
+            f += self.flow.fe_force_density()
+            return f
+        with self.stages("Flow solve"):
+            f += self.flow.fe_force_density_of(self._known_pressure())
+            self._solve_pressure(f)
+            share = self.flow.fe_force_density()
+            f += np.multiply(share, self.WEIGHT, out=share)
+        return f
+
+    def _known_pressure(self):
+        """(2 p^n + p^{n-1}) / 4, p_bar less its p^{n+1} share (the solver holds p^{n-1})."""
+        known = self.p_known
+        self.flow.p.copy(known)
+        known.scale(0.5)
+        known.axpy(0.25, self.flow.solver.p_previous)
+        return known
+
+    def _solve_pressure(self, f):
+        """p^{n+1}, with the prediction u* - u^n = dt ((1 - h) v^{n-1/2} + dt (f + b) / rho) /
+        (1 + h), h = c dt / 2, f holding the known part of the pressure's force."""
+        half = 0.5 * self.damping * self.dt
+        du = (1.0 - half) * self.v_half + self.dt / self.rho * (f + self.loads.body_force(self.t))
+        du *= self.dt / (1.0 + half)
+        np.add(self.displacement(), du, out=self.grid.vector_array(self.u_star))
+        self.flow.step(self.u_star, self.u, self.t + self.dt)
+
+    def pressure_force_density(self):
+        return None
+
+    def content_start(self):
+        return self.u
+
+    def advance(self, observe=None):
+        """The staggered step's order without its solve first: the solve is in the force."""
+        self.u.copy(self.u_previous)
+        self._solving = True
+        try:
+            CentralDifference.advance(self, observe)
+        finally:
+            self._solving = False
+
+    def destroy(self):
+        self.u_star.destroy()
+        self.p_known.destroy()
+        super().destroy()
+
+
+class ImplicitFracturedPoroelastic(FracturedPoroelastic, ImplicitPoroelastic):
+    """The implicit coupling in a breaking solid: damage and opening update the flow's
+    elements before each step (``FracturedPoroelastic``), the content form's jump taken at
+    u^n, where the implicit step's increment starts."""
 
 
 class PoroSnapshot(Snapshot):
@@ -155,9 +242,10 @@ class DamageToFlow:
             np.zeros(j.size, dtype=bool)
         self.straddles = np.broadcast_to(straddles[self.rows, None], self.band_shape)
 
-    def update(self, step_index, u_previous):
+    def update(self, step_index, u_start):
         """New element coefficients from damage and aperture, every ``every`` steps;
-        u_previous: u^{n-1}, for the content form's jump."""
+        u_start: the displacement the step's flow increment starts from, for the content
+        form's jump."""
         if step_index % self.every:
             return 0
         g, rows = self.grid.ghost, self.rows
@@ -177,7 +265,7 @@ class DamageToFlow:
             full = getattr(m, name).copy()
             full[rows] = values
             coefficients[name] = full
-        return self.flow.update_elements(changed, u_previous, **coefficients)
+        return self.flow.update_elements(changed, u_start, **coefficients)
 
     def state(self):
         """The element coefficients damage has changed and the matrices built from them (in

@@ -8,7 +8,11 @@ mouth), with the errors at the end and the slope of each history over the run's 
 and the effective toughness: the K whose similarity solution is as long as the run.
 
     python scripts/kgd_regimes.py kgd-toughness [-o pdflow-out/kgd-regimes] [--ranks 2]
-        [--cases 0.01:2 0.005:2 0.01:3] [--scales 1 1.5] [--data CSV] [--figure PNG]
+        [--cases 0.01:2 0.005:2 0.01:3] [--scales 1 1.5] [--set KEY=VALUE ...]
+        [--data CSV] [--figure PNG]
+
+--set passes scene overrides to every run (e.g. flow.coupling_step=implicit); the runs'
+folders then carry them in their names.
 
 Finished runs are read again (same scene hash), killed ones continued from their checkpoint;
 prints a Markdown table.
@@ -52,11 +56,14 @@ def overrides_of(scene, dx, m_r, scale):
     return found
 
 
-def run_case(name, outdir, dx, m_r, scale, ranks):
-    overrides = overrides_of(load_scene(name), dx, m_r, scale)
+def run_case(name, outdir, dx, m_r, scale, ranks, extra=()):
+    overrides = overrides_of(load_scene(name), dx, m_r, scale) + list(extra)
     scene = load_scene(name, overrides)
     out = outdir / f"{name}-dx{dx:.4g}-m{m_r:g}" if scale == 1.0 else \
         outdir / f"{name}-dx{dx:.4g}-m{m_r:g}-body{scale:g}"
+    if extra:
+        out = out.with_name(out.name + "-" + "-".join(
+            o.rsplit(".", 1)[-1].replace("=", "-") for o in extra))
     run = study_run(out, name, overrides, ranks)
     if run.returncode != 0:
         raise SystemExit(f"{out}: {run.exit_text()}")
@@ -196,6 +203,8 @@ def main():
     parser.add_argument("--cases", nargs="+", default=["0.01:2", "0.005:2"], metavar="DX:M_R")
     parser.add_argument("--scales", type=float, nargs="+", default=[1.0],
                         help="body sizes (the domain scaled, the crack and source moved)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help="a scene override for every run")
     parser.add_argument("--data", default=None)
     parser.add_argument("--figure", default=None)
     args = parser.parse_args()
@@ -205,7 +214,8 @@ def main():
     for scale in args.scales:
         for case in args.cases:
             dx, m_r = (float(v) for v in case.split(":"))
-            series.append(measure(*run_case(args.scene, outdir, dx, m_r, scale, args.ranks)))
+            series.append(measure(*run_case(args.scene, outdir, dx, m_r, scale, args.ranks,
+                                            args.overrides)))
     rows = [row for row, _ in series]
     print(table(args.scene, rows))
     if args.data:

@@ -12,7 +12,9 @@ from petsc4py import PETSc
 from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
 from pdflow.flow.assembly import FlowMatrices, side_nodes
 from pdflow.flow.loads import add_point_source
-from pdflow.flow.theta import FrozenThetaStep, ThetaStep
+from pdflow.flow.implicit import ImplicitCouplingStep
+from pdflow.flow.frozen import FrozenThetaStep
+from pdflow.flow.theta import ThetaStep
 from pdflow.loads import mean_ramp_factor
 
 
@@ -51,7 +53,7 @@ class FlowProblem:
     what a cavitation floor (``flow.min_pressure``) bounds."""
 
     def __init__(self, grid, properties, flow_scene, solid_kinds, dt, fractured=False,
-                 content_form=False):
+                 content_form=False, implicit_factor=None):
         self.grid, self.properties = grid, properties
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
@@ -61,7 +63,8 @@ class FlowProblem:
         self.matrices = FlowMatrices(self.da, grid.da_vector, grid.dx, properties.storage,
                                      properties.mobility, properties.biot, mirror=mirror,
                                      momentum_biot=properties.biot if fractured else None,
-                                     lumped_storage=flow_scene["storage_matrix"] == "lumped")
+                                     lumped_storage=flow_scene["storage_matrix"] == "lumped",
+                                     assembled_coupling=implicit_factor is not None)
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
@@ -71,7 +74,12 @@ class FlowProblem:
         drained = flow_scene["drained_pressure"] - self.initial_pressure
         floor = flow_scene["min_pressure"] - self.initial_pressure
         floor = floor if np.isfinite(floor) else None
-        if fractured:
+        if implicit_factor is not None:
+            self.solver = ImplicitCouplingStep(
+                self.matrices, dt, properties.theta, dirichlet_rows=rows,
+                dirichlet_values=drained, floor=floor, content_form=content_form,
+                factor=implicit_factor)
+        elif fractured:
             self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                     dirichlet_values=drained, floor=floor,
                                     content_form=content_form)
@@ -123,7 +131,8 @@ class FlowProblem:
         return self.q
 
     def step(self, u_now, u_previous, t, skeleton=None):
-        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1} (or the
+        """p^n -> p^{n+1} from the solid's displacement increment u^n - u^{n-1} (under the
+        implicit coupling u* - u^n, ``ImplicitCouplingStep``; or the
         skeleton's volume change ``skeleton`` over the step, a [j, i] array), with the
         sources active over the step ending at t."""
         if skeleton is not None:
@@ -133,14 +142,15 @@ class FlowProblem:
         return self.solver.step(self.p, self.source_vector(t), u_now, u_previous,
                                 skeleton=None if skeleton is None else self.skeleton)
 
-    def update_elements(self, changed, u_previous, **coefficients):
+    def update_elements(self, changed, u_start, **coefficients):
         """Give the elements marked in ``changed`` new coefficients (FlowMatrices.update);
         under the content form the next step pays the content this changes, with
-        p^n and u^{n-1} (``u_previous``). Returns the number of changed elements."""
+        p^n and the displacement the step's increment starts from (``u_start``: u^{n-1}, or
+        u^n under the implicit coupling). Returns the number of changed elements."""
         solver = self.solver
         content = None
         if solver.content_stored is not None:
-            content = (self.p, u_previous, solver.content_stored, solver.content_skeleton)
+            content = (self.p, u_start, solver.content_stored, solver.content_skeleton)
         n = self.matrices.update(changed, content=content, **coefficients)
         if n and content is not None:
             solver.content_changed()
@@ -167,6 +177,12 @@ class FlowProblem:
         """Owned [j, i] share of the flow domain of each node (``nodal_area``)."""
         return nodal_area(self.grid, self.mirrored)
 
+    def fe_force_density_of(self, p):
+        """Q p / V for a pressure vector p (``fe_force_density``), in the force's array."""
+        self.matrices.pressure_force(p, self.force_vec)
+        force = self.grid.vector_array(self.force_vec)
+        return np.divide(force, self.grid.dx * self.grid.dx, out=force)   # in place
+
     def fe_force_density(self):
         """Q p / V: the pressure's force density through the FE coupling matrix, [j, i, c].
 
@@ -175,9 +191,7 @@ class FlowProblem:
         fractured body the momentum row keeps alpha_f = 1 in the fracture domain (the fluid in
         the crack loads its faces) while the flow row drops the volumetric coupling there.
         """
-        self.matrices.pressure_force(self.p, self.force_vec)
-        force = self.grid.vector_array(self.force_vec)
-        return np.divide(force, self.grid.dx * self.grid.dx, out=force)   # in place
+        return self.fe_force_density_of(self.p)
 
     def destroy(self):
         self.solver.destroy()

@@ -128,7 +128,7 @@ class ThetaStep:
         self.multigrid = self.vcycle = None
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
-                matrices.da_p, option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"]),
+                matrices.da_p, self._mg_stencil_min_nodes(),
                 option("mg_coarse_max_nodes", DEFAULTS["mg_coarse_max_nodes"]), runs)
         self._built_revision = self._scale = None
         self.content_stored = self.content_skeleton = None
@@ -198,6 +198,10 @@ class ThetaStep:
         """Build the system from the matrices at the next step, not by an update."""
         self._built_revision = None
 
+    def _mg_stencil_min_nodes(self):
+        """Nodes a rank from which a coarse level smooths with its 9-point stencil."""
+        return option("mg_stencil_min_nodes", DEFAULTS["mg_stencil_min_nodes"])
+
     def set_timestep(self, dt):
         """Change dt; the system matrix is rebuilt at the next step."""
         if float(dt) != self.dt:
@@ -259,17 +263,21 @@ class ThetaStep:
 
     def _assemble_system(self):
         """A = (S + theta dt H) / mean diagonal, prescribed rows and columns set to I."""
-        m = self.matrices
-        same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
-        m.S.copy(self.A, structure=same)
-        self.A.axpy(self.theta * self.dt, m.H, structure=same)
+        self._sum_system()
         if self._scale is None:
             diagonal = self.A.getDiagonal(self._work)
             self._scale = diagonal.getSize() / diagonal.sum()
         self.A.scale(self._scale)
         self.A.zeroRowsColumns(self._rows, diag=1.0)
         self.A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
-        self._built_revision = m.revision
+        self._built_revision = self.matrices.revision
+
+    def _sum_system(self):
+        """A = S + theta dt H, unscaled."""
+        m = self.matrices
+        same = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+        m.S.copy(self.A, structure=same)
+        self.A.axpy(self.theta * self.dt, m.H, structure=same)
 
     def operator(self):
         """The system matrix as the solver applies it: the stencil shell or A."""
@@ -291,6 +299,7 @@ class ThetaStep:
         p.copy(work)
         self._set_prescribed(work, 0.0)                    # p^n - g
         self.operator().mult(work, rhs)                    # scale A (p^n - g)
+        self._lift(work, rhs)
         self.mobility_product(p, work)
         rhs.axpy(-dt * self._scale, work)
         if q is not None:
@@ -318,6 +327,7 @@ class ThetaStep:
         self.ksp.solve(rhs, p)
         self._check_convergence()
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
+        self._solved(p)
         if self.floor is not None:
             self._cavitate(p)
         if self.power is not None:
@@ -325,6 +335,14 @@ class ThetaStep:
                               self._divergence if coupled else None, jumps)
         self.ledger.record_pressure(dt, p, self.p_previous, self._work)
         return self.iterations
+
+    def _lift(self, p_minus_g, rhs):
+        """Take from rhs what the system matrix holds beyond S + theta dt H, applied to
+        p^n - g (nothing here; ``ImplicitCouplingStep``)."""
+
+    def _solved(self, p):
+        """Book what the solution moves beyond S and H before the ledger reads the step's
+        pressures (nothing here; ``ImplicitCouplingStep``)."""
 
     def _cavitate(self, p):
         """The floor as vapour, node by node (a splitting of the lag's complementarity): where
@@ -409,38 +427,3 @@ class ThetaStep:
             self.power.destroy()
         self.ledger.destroy()
         self.closure.destroy()
-
-
-class FrozenThetaStep(ThetaStep):
-    """The theta step for coefficients that never change (flow without fracture): the
-    system is built once and then only what a step needs is kept. S goes once A is built
-    (the right-hand side needs A and H only); with the compiled stencil H is kept as its
-    stencil weights, and under multigrid A too (its coarse operators are built and the
-    smoother needs only a diagonal), so the solver holds no AIJ matrix of the finest grid.
-    A rebuild is then impossible, and refused."""
-
-    def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None):
-        self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor)
-        self._assemble_system()
-        self.ledger.read(matrices.S, matrices.H)
-        self.matrices.release_storage()      # before the read-outs: at most two AIJ matrices
-        self._read_stencil()
-        if self.stencil is not None:
-            self.h_stencil = StencilOperator(matrices.da_p, share=self.stencil,
-                                             regular_runs=self.stencil.regular_runs)
-            self.h_stencil.read(matrices.H)
-            self.matrices.release_mobility()
-        self.ksp = self._create_ksp()
-        if self.multigrid is not None and self.stencil is not None:
-            shell = self.stencil.as_matrix()
-            self.ksp.setOperators(shell, shell)
-            self.A.destroy()
-            self.A = None
-
-    def _build_system(self):
-        raise RuntimeError("the flow system must be rebuilt, but its coefficients were "
-                           "frozen (FrozenThetaStep): S and H are gone")
-
-    def mobility_product(self, p, out):
-        (self.matrices.H if self.h_stencil is None else self.h_stencil).mult(p, out)

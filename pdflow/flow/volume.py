@@ -92,6 +92,13 @@ class VolumeLedger:
             self.local[0] += dt * float(source.sum())
             self._residual -= dt * source[self.local_rows]
 
+    def record_skeleton(self, divergence):
+        """More of the step's skeleton term, known after the solve (the implicit coupling's
+        K p^{n+1})."""
+        d = divergence.getArray(readonly=True)
+        self.local[2] += float(d.sum())
+        self._residual += d[self.local_rows]
+
     def record_cavitation(self, vapour_change):
         """The owned nodes' change of vapour volume (formed less condensed) over the step."""
         self.local[4] += float(vapour_change.sum())

@@ -176,11 +176,31 @@ def check_flow(scene):
                              f"[0, {scene['domain']['width']:g}] x "
                              f"[0, {scene['domain']['height']:g}] m")
     check_storage(flow)
+    check_coupling_step(scene)
     for name in ("initial_pressure", "drained_pressure"):
         if not flow["min_pressure"] < flow[name]:
             raise SceneError(f"flow.min_pressure = {flow['min_pressure']:g} Pa must be below "
                              f"flow.{name} = {flow[name]:g} Pa: the fluid would start "
                              "cavitated")
+
+
+def check_coupling_step(scene):
+    """What the implicit coupling does not yet carry is refused, not silently dropped."""
+    flow = scene["flow"]
+    if flow["coupling_step"] != "implicit":
+        return
+    if flow["coupling"] != "fe":
+        raise SceneError(f"flow.coupling_step = implicit needs flow.coupling = fe (got "
+                         f"{flow['coupling']}): its system holds Q^T M^-1 Q of the flow row's "
+                         "own Q")
+    if math.isfinite(flow["min_pressure"]):
+        raise SceneError(f"flow.coupling_step = implicit takes no cavitation floor (got "
+                         f"flow.min_pressure = {flow['min_pressure']:g} Pa): raising p after "
+                         "the solve would move the solid by a volume the balance does not "
+                         "book; remove flow.min_pressure or use flow.coupling_step = staggered")
+    if scene["output"]["energy"]:
+        raise SceneError("flow.coupling_step = implicit has no energy account yet: set "
+                         "output.energy = false or flow.coupling_step = staggered")
 
 
 def check_storage(flow):

@@ -156,6 +156,13 @@ FLOW = Section({
                            "uses the Q of the flow row (energy-consistent); pd, the momentum "
                            "row uses the PD term Q^PD of Eq. 2.14; pd-symmetric, Q^PD in the "
                            "momentum row and its transpose, alpha d(V theta), in the flow row"),
+    "coupling_step": Choice(("staggered", "implicit"), default="staggered",
+                            doc="staggered: the paper's step, the pressure from the solid's "
+                                "last increment (dt bounded by the undrained stiffness "
+                                "alpha^2 / S); implicit: the pressure solved with the "
+                                "solid's increment of the same step, Newmark's average in "
+                                "the momentum row (dt bounded by the drained solid; needs "
+                                "coupling fe, no min_pressure, no output.energy)"),
     "preconditioner": Choice(("bjacobi", "mg"), default=None,
                              doc="short form of solver.pc_type: bjacobi, block Jacobi / "
                                  "ICC(1), fastest on small grids and one rank; mg, pdflow's "

@@ -1,0 +1,104 @@
+"""The theta step with the coupling implicit (``flow.coupling_step: implicit``): the pressure
+solved with the solid's increment of the same step, so that the explicit step faces the
+drained solid only (docs/design.md, "The coupling implicit in the pressure step")."""
+
+import numpy as np
+from petsc4py import PETSc
+
+from pdflow import parallel
+from pdflow.flow.theta import ThetaStep
+
+
+class ImplicitCouplingStep(ThetaStep):
+    """The theta step with the coupling implicit (``flow.coupling_step: implicit``,
+    docs/design.md): the solid's displacement at the step's end is u^{n+1} = u* + C Q p^{n+1},
+    u* its prediction with the pressure's force of the known part of Newmark's average
+    (p^{n+1} + 2 p^n + p^{n-1}) / 4, C = dt^2 / (4 (1 + c dt / 2) rho dx^2) (``factor``), so
+    the flow row's increment Q^T (u^{n+1} - u^n) makes the system
+
+        (S + theta dt H + C Q^T Q) p^{n+1} = (S - (1 - theta) dt H) p^n + dt q - Q^T (u* - u^n)
+
+    and the step passes u* and u^n where the staggered one passes u^n and u^{n-1}. K = C Q^T Q
+    (the momentum row's Q, with the crack's alpha_f) has a 5 x 5 stencil: the system is an
+    AIJ matrix of that pattern, without the 9-point stencil operator, and K is formed again
+    only when a Biot coefficient changed (a change of domain); the incremental update adds
+    the storage and mobility changes into it as in ``ThetaStep``."""
+
+    def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
+                 floor=None, content_form=False, factor=None):
+        if matrices.Qt is None:
+            raise ValueError("the implicit coupling needs the assembled coupling "
+                             "(FlowMatrices(assembled_coupling=True))")
+        self.factor = float(factor)
+        self.K = self._k_work = self._k_biot = None
+        self._wide_pattern = self._k_stale = False
+        super().__init__(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
+                         content_form)
+
+    def _prepare(self, *args):
+        super()._prepare(*args)
+        self.stencil = None
+
+    def _mg_stencil_min_nodes(self):
+        """None: the multigrid's levels keep AIJ (P^T A P of a 25-point A is 25-point)."""
+        return np.inf
+
+    def _coupling_changed(self):
+        """Whether a Biot coefficient changed on any rank since K was formed (collective)."""
+        m = self.matrices
+        here = self._k_biot is None or any(
+            now is not None and not np.array_equal(now, then)
+            for now, then in zip((m.biot, m.momentum_biot), self._k_biot))
+        return parallel.anywhere(m.da_p.getComm().tompi4py(), here)
+
+    def _build_system(self):
+        self._k_stale = self._coupling_changed()
+        if self._k_stale:
+            self._built_revision = None                  # a full build, K with it
+        super()._build_system()
+
+    def _form_coupling(self):
+        """K = C Qt Qm^T (Qm: the momentum row's coupling, Qt where it has none)."""
+        m = self.matrices
+        momentum = m.Qt if m.Qm is None else m.Qm
+        if self.K is None:
+            self._k_work = self._rhs.duplicate()
+        else:
+            # formed anew: PETSc 3.18's parallel A B^T fails to reuse its product
+            self.K.destroy()
+        self.K = m.Qt.matTransposeMult(momentum)
+        self.K.scale(self.factor)
+        self._k_biot = tuple(None if a is None else a.copy()
+                             for a in (m.biot, m.momentum_biot))
+
+    def _sum_system(self):
+        """A = S + theta dt H + K, unscaled, in K's 5 x 5 pattern."""
+        m = self.matrices
+        if self.K is None or self._k_stale:
+            self._form_coupling()
+            self._k_stale = False
+        if not self._wide_pattern:
+            self.A.destroy()
+            self.A = self.K.duplicate()
+            self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
+            self._wide_pattern = True
+        subset = PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
+        self.A.zeroEntries()
+        self.A.axpy(1.0, self.K, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        self.A.axpy(1.0, m.S, structure=subset)
+        self.A.axpy(self.theta * self.dt, m.H, structure=subset)
+
+    def _lift(self, p_minus_g, rhs):
+        self.K.mult(p_minus_g, self._k_work)
+        rhs.axpy(-self._scale, self._k_work)
+
+    def _solved(self, p):
+        """K p^{n+1}, the skeleton's volume change the pressure makes, into the ledger."""
+        self.K.mult(p, self._k_work)
+        self.ledger.record_skeleton(self._k_work)
+
+    def destroy(self):
+        super().destroy()
+        for obj in (self.K, self._k_work):
+            if obj is not None:
+                obj.destroy()

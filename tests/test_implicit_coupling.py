@@ -1,0 +1,148 @@
+"""The coupling implicit in the pressure step (``flow.coupling_step: implicit``) beside the
+paper's staggered step: the consolidation column against its exact solution at steps the
+staggered scheme refuses, kgd against the M-vertex with its fluid balance closed by
+construction at two fluid stiffnesses, the same answers on 1, 2 and 3 ranks, and a refusal
+of what it does not carry (docs/design.md, "The coupling implicit in the pressure step")."""
+
+import numpy as np
+import pytest
+
+from conftest import read_history, read_summary
+from pdflow.scene import load_scene
+from pdflow.verification import fracture
+
+IMPLICIT = ["--set", "flow.coupling_step=implicit"]
+
+
+def sets(*overrides):
+    return sum((["--set", o] for o in overrides), [])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("dt, u_error, p_error", [(1e-5, 2.579e-3, 6.801e-3),
+                                                  (2e-5, 2.594e-3, 1.377e-2)])
+def test_the_column_at_steps_beyond_the_staggered_bound_follows_the_exact_solution(
+        pdflow, tmp_path, dt, u_error, p_error):
+    """The column's staggered step is bounded by its undrained stiffness (6.78e-6 s); the
+    implicit coupling's by the drained solid (2.54e-5 s), so it runs the paper's 1e-5 s and
+    2e-5 s. The settlement keeps the staggered run's error (2.572e-3 at 5e-6 s); the bottom
+    pressure's error grows with dt (8.7e-4 staggered at 5e-6 s): the undrained wave the step
+    starts, about 3 and 6 steps a period here, is resolved less well (measured values)."""
+    refused = pdflow(["run", "consolidation", "-o", tmp_path / "staggered",
+                      "--set", f"time.dt={dt}"])
+    assert refused.returncode == 2
+    assert "above the stable limit 6.779e-06 s" in refused.stderr
+    out = tmp_path / "implicit"
+    result = pdflow(["run", "consolidation", "-o", out, "--set", f"time.dt={dt}", *IMPLICIT])
+    assert result.returncode == 0, result.stderr
+    summary = read_summary(out)
+    assert summary["stable_step"]["stiffness"] == "drained"
+    assert summary["stable_step"]["dt_critical"] == pytest.approx(2.538e-5, rel=1e-3)
+    error = summary["results"]["error"]
+    assert error["u_top"]["rel_l2"] == pytest.approx(u_error, rel=0.01)
+    assert error["p_bottom"]["rel_l2"] == pytest.approx(p_error, rel=0.01)
+    final = summary["results"]["fluid_volume"]["final"]
+    assert abs(final["volume_residual"]) < 1e-12 * abs(final["volume_skeleton"])
+
+
+KGD_3MS = ["grid.dx=0.01", "time.t_end=3e-3", "output.times=[]"]
+
+
+@pytest.fixture(scope="module")
+def kgd_implicit(tmp_path_factory):
+    """kgd at 1 cm to 3 ms under the implicit coupling at fluid stiffness K_w: (history,
+    summary), each made once."""
+    from conftest import run_pdflow
+    made = {}
+
+    def run(K_w):
+        if K_w not in made:
+            out = tmp_path_factory.mktemp("kgd-implicit")
+            result = run_pdflow(["run", "kgd", "-o", out, *sets(*KGD_3MS),
+                                 "--set", f"flow.fluid_bulk_modulus={K_w}", *IMPLICIT])
+            assert result.returncode == 0, result.stderr
+            made[K_w] = (read_history(out), read_summary(out))
+        return made[K_w]
+    return run
+
+
+@pytest.mark.slow
+def test_kgd_under_the_implicit_coupling_follows_the_m_vertex_in_a_ninth_of_the_steps(
+        kgd_implicit, pdflow, tmp_path):
+    """kgd at 1 cm, 3 ms: the step is the drained solid's, 9.3 times the staggered step (the
+    fracture elements' undrained stiffness K_w / n bounds that one), and the inlet is where
+    the M-vertex puts it to the early run's accuracy (w(0) -3.0 %, p(0) +6.1 %, measured; at
+    12 ms, staggered / implicit: -1.6 / -1.5 % and -6.1 / -5.6 %, docs/performance.md); the
+    lengths at 3 ms are a column (20 % of l) coarse and are left to 12 ms."""
+    history, summary = kgd_implicit(2.2e9)
+    probe = pdflow(["run", "kgd", "-o", tmp_path / "staggered",
+                    *sets(*KGD_3MS, "time.t_end=1e-6")])
+    assert probe.returncode == 0, probe.stderr
+    staggered = read_summary(tmp_path / "staggered")["dt"]
+    assert summary["dt"] / staggered == pytest.approx(9.30, rel=0.01)
+    scene = load_scene("kgd", KGD_3MS)
+    t = history["time"][-1]
+    exact = fracture.kgd_exact(scene, t, 0.01)
+    errors = {key: history[column][-1] / exact[key] - 1.0
+              for _, column, key in fracture.KGD_QUANTITIES}
+    assert errors["w0"] == pytest.approx(-0.0300, abs=0.003)
+    assert errors["p0"] == pytest.approx(+0.0606, abs=0.003)
+
+
+@pytest.mark.slow
+def test_the_implicit_coupling_holds_the_fluid_whatever_the_fluid_stiffness(kgd_implicit):
+    """The content form with the implicit increment: the ledger closes to round-off and the
+    crack holds the same share of what was injected with water ten times stiffer, to 0.3 %
+    at 3 ms (the early crack is where the fluid's compression shows most)."""
+    soft, stiff = (kgd_implicit(K_w)[0] for K_w in (2.2e9, 2.2e10))
+    ratios = [h["volume_crack"][-1] / h["volume_injected"][-1] for h in (soft, stiff)]
+    print("crack / injected at K_w and 10 K_w:", ratios)
+    assert ratios[0] == pytest.approx(1.0423, abs=0.001)
+    assert abs(ratios[1] / ratios[0] - 1.0) < 0.005, ratios   # measured 1.0423, 1.0455
+    for h in (soft, stiff):
+        assert abs(h["volume_residual"][-1]) < 1e-12 * h["volume_injected"][-1]
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+def test_the_implicit_coupling_gives_the_same_crack_on_1_2_and_3_ranks(pdflow, tmp_path):
+    """kgd at 1 cm to 1 ms: the same broken bonds step by step, inlet pressure and volumes to
+    the solver's tolerance (block Jacobi's blocks follow the ranks)."""
+    args = ["run", "kgd", *sets("grid.dx=0.01", "time.t_end=1e-3", "output.times=[]",
+                                "output.history_every=5"), *IMPLICIT]
+    histories = {}
+    for ranks in (1, 2, 3):
+        out = tmp_path / f"n{ranks}"
+        result = pdflow([*args, "-o", out], ranks=ranks)
+        assert result.returncode == 0, result.stderr
+        histories[ranks] = read_history(out)
+    reference = histories[1]
+    assert reference["crack_length"][-1] > reference["crack_length"][0]
+    for ranks in (2, 3):
+        h = histories[ranks]
+        assert np.array_equal(h["crack_length"], reference["crack_length"]), ranks
+        for column in ("p_inlet", "volume_crack", "crack_mouth_opening"):
+            scale = np.abs(reference[column]).max()
+            assert np.abs(h[column] - reference[column]).max() <= 1e-7 * scale, (ranks, column)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["flow.min_pressure=-1e5"], "flow.coupling_step = implicit takes no cavitation floor"),
+    (["output.energy=true"], "flow.coupling_step = implicit has no energy account yet"),
+])
+def test_what_the_implicit_coupling_does_not_carry_is_refused(pdflow, tmp_path, overrides,
+                                                              message):
+    out = tmp_path / "out"
+    result = pdflow(["run", "kgd", "-o", out, *IMPLICIT, *sets(*overrides)])
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert not out.exists()
+
+
+def test_the_implicit_coupling_needs_the_fe_coupling(pdflow, tmp_path):
+    out = tmp_path / "out"
+    result = pdflow(["run", "consolidation", "-o", out, *IMPLICIT,
+                     "--set", "flow.coupling=pd"])
+    assert result.returncode == 2
+    assert "flow.coupling_step = implicit needs flow.coupling = fe (got pd)" in result.stderr
+    assert not out.exists()

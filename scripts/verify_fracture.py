@@ -55,6 +55,9 @@ def overrides_of(name, dx, model, m_r=None):
     found = [f"grid.dx={dx}"] + EXTRA.get(name, [])
     if model is not None:
         found.append(f"fracture.volume_coupling={model}")
+    if model == "paper":
+        # Eq. 2.2.3's reading runs under the paper's own step (the implicit one refuses it)
+        found.append("flow.coupling_step=staggered")
     if m_r is not None:
         found.append(f"grid.m_r={m_r}")
     return found

@@ -167,7 +167,9 @@ def test_injection_at_its_nominal_rate_is_the_same_on_1_2_and_3_ranks(pdflow, tm
 
 # -- every coupling on a fracturing scene ---------------------------------------------------
 
-KGD_COARSE = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]"]
+#: kgd under the paper's staggered step (the couplings and readings it compares are its own)
+KGD_COARSE = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]",
+              "flow.coupling_step=staggered"]
 
 
 @pytest.fixture(scope="module")
@@ -211,7 +213,7 @@ def test_no_coupling_drops_the_crack_fluid_silently(kgd_coarse, coupling, volume
 #: kgd's crack held at 2 x 10 cm (no growth: no column-sized jumps to time differently)
 FIXED_CRACK = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]", "fracture.propagate=false",
                "fracture.initial_crack.from=-0.1", "fracture.initial_crack.to=0.1",
-               "output.energy=true"]
+               "output.energy=true", "flow.coupling_step=staggered"]
 
 
 @pytest.fixture(scope="module")
@@ -288,7 +290,7 @@ def test_the_stable_step_of_fractured_flow_is_that_of_its_stiffest_elements():
     from pdflow.stability import undrained_stable_step, stable_step, surface_factor
 
     def bound_of(name, *overrides):
-        scene = load_scene(name, ["grid.dx=0.01", *overrides])
+        scene = load_scene(name, ["grid.dx=0.01", "flow.coupling_step=staggered", *overrides])
         family = make_family(0.01, 2.0, scene["grid"]["quadrature"])
         material = material_of(scene)
         surface = surface_factor(family, material, scene["boundaries"])

@@ -76,7 +76,7 @@ def test_kgd_under_the_implicit_coupling_follows_the_m_vertex_in_a_ninth_of_the_
     lengths at 3 ms are a column (20 % of l) coarse and are left to 12 ms."""
     history, summary = kgd_implicit(2.2e9)
     probe = pdflow(["run", "kgd", "-o", tmp_path / "staggered",
-                    *sets(*KGD_3MS, "time.t_end=1e-6")])
+                    *sets(*KGD_3MS, "time.t_end=1e-6", "flow.coupling_step=staggered")])
     assert probe.returncode == 0, probe.stderr
     staggered = read_summary(tmp_path / "staggered")["dt"]
     assert summary["dt"] / staggered == pytest.approx(9.30, rel=0.01)
@@ -129,6 +129,8 @@ def test_the_implicit_coupling_gives_the_same_crack_on_1_2_and_3_ranks(pdflow, t
 @pytest.mark.parametrize("overrides, message", [
     (["flow.min_pressure=-1e5"], "flow.coupling_step = implicit takes no cavitation floor"),
     (["output.energy=true"], "flow.coupling_step = implicit has no energy account yet"),
+    (["fracture.volume_coupling=paper"], "flow.coupling_step = implicit needs "
+                                         "fracture.volume_coupling = conserved"),
 ])
 def test_what_the_implicit_coupling_does_not_carry_is_refused(pdflow, tmp_path, overrides,
                                                               message):

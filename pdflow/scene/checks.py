@@ -193,6 +193,12 @@ def check_coupling_step(scene):
         raise SceneError(f"flow.coupling_step = implicit needs flow.coupling = fe (got "
                          f"{flow['coupling']}): its system holds Q^T M^-1 Q of the flow row's "
                          "own Q")
+    fracture = scene["fracture"]
+    if fracture is not None and fracture["volume_coupling"] == "paper":
+        raise SceneError("flow.coupling_step = implicit needs fracture.volume_coupling = "
+                         "conserved: under paper (Eq. 2.2.3) the flow row drops the coupling the "
+                         "momentum row keeps in a crack, so Q^T M^-1 Q would not be symmetric "
+                         "and the opening it predicts would not be paid by fluid")
     if math.isfinite(flow["min_pressure"]):
         raise SceneError(f"flow.coupling_step = implicit takes no cavitation floor (got "
                          f"flow.min_pressure = {flow['min_pressure']:g} Pa): raising p after "

@@ -20,6 +20,10 @@ flow:
   fluid_bulk_modulus: 2.2e9
   permeability: 1.0e-20
   viscosity: 1.0e-3
+  # The pressure solved with the solid's increment of the same step: the fracture elements'
+  # undrained stiffness K_w / n (a wave the M-vertex, with its incompressible fluid, does not
+  # have) no longer bounds dt, which is the drained solid's, 9.3 times longer (docs/design.md)
+  coupling_step: implicit
   boundaries: {left: impermeable, right: impermeable, bottom: impermeable, top: impermeable}
   sources:
     - {at: [0.0, 0.5], rate: 5.0e-4}        # Q0 / 2 in the half model

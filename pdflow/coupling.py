@@ -155,13 +155,17 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
         if not self._solving:
             # a force outside a step (the start, an observation): the pressure as it stands
             f += self.flow.fe_force_density()
-            return f
+        return f
+
+    def complete_force(self, f):
+        """In a step: the known part of p_bar's force, the solve, then p^{n+1}'s share."""
+        if not self._solving:
+            return
         with self.stages("Flow solve"):
             f += self.flow.fe_force_density_of(self._known_pressure())
             self._solve_pressure(f)
             share = self.flow.fe_force_density()
             f += np.multiply(share, self.WEIGHT, out=share)
-        return f
 
     def _known_pressure(self):
         """(2 p^n + p^{n-1}) / 4, p_bar less its p^{n+1} share (the solver holds p^{n-1})."""

@@ -70,6 +70,10 @@ class CentralDifference:
         """Force density of the solid on itself at u^n (what a coupled model extends)."""
         return self.solid.force(self.u)
 
+    def complete_force(self, f):
+        """Add to the force density what a coupled model solves for after the solid's force
+        (nothing here; the implicit coupling's pressure)."""
+
     def track_power(self):
         """Sum the loads' and the pressure's work and the damping's dissipation from now on
         (output.energy): a copy of v and one field-sized product a step."""
@@ -85,6 +89,7 @@ class CentralDifference:
         temporary, each of which would be 16 bytes a point on the memory peak."""
         with self.stages("PD force"):
             f = self.internal_force()
+        self.complete_force(f)
         b = self.loads.body_force(self.t)
         if self.power is not None:
             self._body_force = b          # the loads' own array: unchanged until the next t

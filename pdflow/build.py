@@ -137,7 +137,7 @@ def poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
     """The staggered model (or the implicit coupling's, ``flow.coupling_step``); with
     fracture, damage and opening update the flow's elements."""
     frac, flow = scene["fracture"], scene["flow"]
-    implicit = flow["coupling_step"] == "implicit"
+    implicit = implicit_coupling(scene)
     if frac is None:
         model = ImplicitPoroelastic if implicit else StaggeredPoroelastic
         return model(grid, solid, loads, dt, stages, flow_problem, damping)
@@ -178,7 +178,7 @@ def stable_bound(scene, family, material, poro):
     dry or under the implicit coupling, and lowered by the surface modes of the scene's sides
     (stability.surface_factor)."""
     surface = surface_factor(family, material, scene["boundaries"])
-    if poro is None or scene["flow"]["coupling_step"] == "implicit":
+    if poro is None or implicit_coupling(scene):
         return stable_step(family, material, surface)
     alpha, storage = poro.biot, poro.storage
     if scene["fracture"] is not None:

@@ -151,11 +151,10 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
         return cls.WEIGHT * dt * dt / ((1.0 + 0.5 * damping * dt) * rho * dx * dx)
 
     def internal_force(self):
-        f = self.solid.force(self.u)
         if not self._solving:
             # a force outside a step (the start, an observation): the pressure as it stands
-            f += self.flow.fe_force_density()
-        return f
+            return super().internal_force()
+        return self.solid.force(self.u)
 
     def complete_force(self, f):
         """In a step: the known part of p_bar's force, the solve, then p^{n+1}'s share."""
@@ -179,13 +178,13 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
         """p^{n+1}, with the prediction u* - u^n = dt ((1 - h) v^{n-1/2} + dt (f + b) / rho) /
         (1 + h), h = c dt / 2, f holding the known part of the pressure's force."""
         half = 0.5 * self.damping * self.dt
-        du = (1.0 - half) * self.v_half + self.dt / self.rho * (f + self.loads.body_force(self.t))
-        du *= self.dt / (1.0 + half)
-        np.add(self.displacement(), du, out=self.grid.vector_array(self.u_star))
+        star = self.grid.vector_array(self.u_star)   # built in place (one temporary if damped)
+        np.add(f, self.loads.body_force(self.t), out=star)
+        star *= self.dt / self.rho
+        star += self.v_half if half == 0.0 else (1.0 - half) * self.v_half
+        star *= self.dt / (1.0 + half)
+        star += self.displacement()
         self.flow.step(self.u_star, self.u, self.t + self.dt)
-
-    def pressure_force_density(self):
-        return None
 
     def content_start(self):
         return self.u

@@ -19,8 +19,7 @@ EXPECTED = {
     "griffith": {"load at the first broken bond": 0.4617, "load at growth by delta": 0.5306},
     "griffith-tension": {"load at the first broken bond": -0.0417,
                          "load at growth by delta": 0.4380},
-    # under the scene's implicit coupling step (the staggered one: +0.2997, +0.0174, -0.0155,
-    # -0.0608, +0.0218; docs/performance.md)
+    # under the scene's implicit coupling step (the staggered step's: docs/performance.md)
     "kgd": {"half-length (broken bonds)": 0.3999, "open length (w > w(0)/10)": 0.0175,
             "inlet opening": -0.0149, "inlet net pressure": -0.0564,
             "crack volume / injected": 0.0210},

@@ -30,17 +30,18 @@ class ImplicitCouplingStep(ThetaStep):
             raise ValueError("the implicit coupling needs the assembled coupling "
                              "(FlowMatrices(assembled_coupling=True))")
         self.factor = float(factor)
-        self.K = self._k_work = self._k_biot = None
-        self._wide_pattern = self._k_stale = False
+        self.K = self._k_biot = None
+        self._k_stale = False
         super().__init__(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
                          content_form)
 
     def _prepare(self, *args):
         super()._prepare(*args)
         self.stencil = None
+        self._k_work = self._rhs.duplicate()
 
     def _mg_stencil_min_nodes(self):
-        """None: the multigrid's levels keep AIJ (P^T A P of a 25-point A is 25-point)."""
+        """Never: the multigrid's levels keep AIJ (P^T A P of a 25-point A is 25-point)."""
         return np.inf
 
     def _coupling_changed(self):
@@ -61,9 +62,7 @@ class ImplicitCouplingStep(ThetaStep):
         """K = C Qt Qm^T (Qm: the momentum row's coupling, Qt where it has none)."""
         m = self.matrices
         momentum = m.Qt if m.Qm is None else m.Qm
-        if self.K is None:
-            self._k_work = self._rhs.duplicate()
-        else:
+        if self.K is not None:
             # formed anew: PETSc 3.18's parallel A B^T fails to reuse its product
             self.K.destroy()
         self.K = m.Qt.matTransposeMult(momentum)
@@ -74,14 +73,14 @@ class ImplicitCouplingStep(ThetaStep):
     def _sum_system(self):
         """A = S + theta dt H + K, unscaled, in K's 5 x 5 pattern."""
         m = self.matrices
-        if self.K is None or self._k_stale:
+        first = self.K is None
+        if first or self._k_stale:
             self._form_coupling()
             self._k_stale = False
-        if not self._wide_pattern:
+        if first:                                    # A takes K's pattern, once
             self.A.destroy()
             self.A = self.K.duplicate()
             self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
-            self._wide_pattern = True
         subset = PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
         self.A.zeroEntries()
         self.A.axpy(1.0, self.K, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)

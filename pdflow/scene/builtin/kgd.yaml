@@ -20,9 +20,7 @@ flow:
   fluid_bulk_modulus: 2.2e9
   permeability: 1.0e-20
   viscosity: 1.0e-3
-  # The pressure solved with the solid's increment of the same step: the fracture elements'
-  # undrained stiffness K_w / n (a wave the M-vertex, with its incompressible fluid, does not
-  # have) no longer bounds dt, which is the drained solid's, 9.3 times longer (docs/design.md)
+  # the fracture elements' undrained wave (K_w / n), absent from the M-vertex, does not bound dt
   coupling_step: implicit
   boundaries: {left: impermeable, right: impermeable, bottom: impermeable, top: impermeable}
   sources:

@@ -80,7 +80,8 @@ def build_solid(scene, comm):
     """Family, grid and PD solid of a scene; bond state only if the scene has fracture."""
     g = scene["grid"]
     family = make_family(g["dx"], g["m_r"], g["quadrature"])
-    grid = Grid.from_scene(comm, scene["domain"], g["dx"], family.ghost_width)
+    grid = Grid.from_scene(comm, scene["domain"], g["dx"], family.ghost_width,
+                           g["ranks_along"])
     material = material_of(scene)
     bonds = None
     if scene["fracture"] is not None:

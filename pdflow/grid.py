@@ -15,18 +15,21 @@ the owned block at ``grid.owned``.
 import numpy as np
 from petsc4py import PETSc
 
+from pdflow.errors import SceneError
+
 
 class Grid:
     """The DMDAs, ownership and geometry of one rank's part of the material-point grid."""
 
-    def __init__(self, comm, nx, ny, dx, ghost):
+    def __init__(self, comm, nx, ny, dx, ghost, ranks_along="auto"):
         if nx < ghost or ny < ghost:
             raise ValueError("the grid is smaller than its ghost width")
         self.comm = comm
         self.nx, self.ny, self.dx, self.ghost = nx, ny, dx, ghost
         self.da_vector = PETSc.DMDA().create(
             dim=2, sizes=(nx, ny), dof=2, stencil_width=ghost, stencil_type="box",
-            boundary_type=("ghosted", "ghosted"), comm=comm)
+            boundary_type=("ghosted", "ghosted"),
+            proc_sizes=process_grid(ranks_along, comm.Get_size(), nx, ny, ghost), comm=comm)
         self.da_scalar = self.da_vector.duplicate(dof=1)
         (self.xs, self.xe), (self.ys, self.ye) = self.da_vector.getRanges()
         g = ghost
@@ -36,10 +39,10 @@ class Grid:
                         "bottom": self.ys == 0, "top": self.ye == ny}
 
     @classmethod
-    def from_scene(cls, comm, domain, dx, ghost):
+    def from_scene(cls, comm, domain, dx, ghost, ranks_along="auto"):
         nx = int(round(domain["width"] / dx))
         ny = int(round(domain["height"] / dx))
-        return cls(comm, nx, ny, dx, ghost)
+        return cls(comm, nx, ny, dx, ghost, ranks_along)
 
     @property
     def nx_local(self):
@@ -96,3 +99,17 @@ class Grid:
     def destroy(self):
         self.da_scalar.destroy()
         self.da_vector.destroy()
+
+
+def process_grid(ranks_along, size, nx, ny, ghost):
+    """DMDA process grid of ``grid.ranks_along``: PETSc's near-square one for ``auto``, else
+    every rank a strip across the whole grid, so that the cuts run along the other axis."""
+    if ranks_along == "auto":
+        return None
+    points = {"x": nx, "y": ny}[ranks_along]
+    if points < size * ghost:
+        raise SceneError(f"grid.ranks_along = {ranks_along} gives each of {size} ranks "
+                         f"{points // size} columns of points along {ranks_along}, fewer than "
+                         f"the ghost width {ghost}: allowed are at most {points // ghost} "
+                         "ranks, or grid.ranks_along = auto")
+    return (size, 1) if ranks_along == "x" else (1, size)

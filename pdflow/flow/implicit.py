@@ -19,10 +19,12 @@ class ImplicitCouplingStep(ThetaStep):
         (S + theta dt H + C Q^T Q) p^{n+1} = (S - (1 - theta) dt H) p^n + dt q - Q^T (u* - u^n)
 
     and the step passes u* and u^n where the staggered one passes u^n and u^{n-1}. K = C Q^T Q
-    (the momentum row's Q, with the crack's alpha_f) has a 5 x 5 stencil: the system is an
-    AIJ matrix of that pattern, without the 9-point stencil operator, and K is formed again
-    only when a Biot coefficient changed (a change of domain); the incremental update adds
-    the storage and mobility changes into it as in ``ThetaStep``."""
+    (the momentum row's Q, with the crack's alpha_f) has a 5 x 5 stencil where a Biot
+    coefficient is not zero: the system is an AIJ matrix of the union of the Q1 pattern and
+    K's, without the 9-point stencil operator (so a rock of alpha = 0, as in ``kgd``, keeps
+    its 9-point rows), and K is formed again, with A's pattern, only when a Biot coefficient
+    changed (a change of domain); the incremental update adds the storage and mobility
+    changes into A as in ``ThetaStep``."""
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
                  floor=None, content_form=False, factor=None):
@@ -56,7 +58,13 @@ class ImplicitCouplingStep(ThetaStep):
         self._k_stale = self._coupling_changed()
         if self._k_stale:
             self._built_revision = None                  # a full build, K with it
+            if self.multigrid is not None:
+                self.multigrid.forget_operators()        # A's pattern follows K's
         super()._build_system()
+        if self._k_stale:
+            self.ksp.setOperators(self.A, self.A)
+            self._since_renewal = self.pc_lag            # a new pattern: a new factor
+        self._k_stale = False
 
     def _form_coupling(self):
         """K = C Qt Qm^T (Qm: the momentum row's coupling, Qt where it has none)."""
@@ -65,27 +73,34 @@ class ImplicitCouplingStep(ThetaStep):
         if self.K is not None:
             # formed anew: PETSc 3.18's parallel A B^T fails to reuse its product
             self.K.destroy()
-        self.K = m.Qt.matTransposeMult(momentum)
+        flow_row = nonzero_part(m.Qt)
+        momentum_row = flow_row if momentum is m.Qt else nonzero_part(momentum)
+        self.K = flow_row.matTransposeMult(momentum_row)
         self.K.scale(self.factor)
+        for part in {id(flow_row): flow_row, id(momentum_row): momentum_row}.values():
+            part.destroy()
         self._k_biot = tuple(None if a is None else a.copy()
                              for a in (m.biot, m.momentum_biot))
 
     def _sum_system(self):
-        """A = S + theta dt H + K, unscaled, in K's 5 x 5 pattern."""
+        """A = S + theta dt H + K, unscaled, in the union of their patterns."""
         m = self.matrices
-        first = self.K is None
-        if first or self._k_stale:
+        if self.K is None or self._k_stale:
             self._form_coupling()
-            self._k_stale = False
-        if first:                                    # A takes K's pattern, once
-            self.A.destroy()
-            self.A = self.K.duplicate()
-            self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
+            self._take_pattern()
         subset = PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
         self.A.zeroEntries()
-        self.A.axpy(1.0, self.K, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        self.A.axpy(1.0, self.K, structure=subset)
         self.A.axpy(1.0, m.S, structure=subset)
         self.A.axpy(self.theta * self.dt, m.H, structure=subset)
+
+    def _take_pattern(self):
+        """A made anew in the union of the Q1 pattern (S, H) and K's."""
+        A = self.matrices.S.duplicate(copy=False)
+        A.axpy(1.0, self.K, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
+        A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
+        self.A.destroy()
+        self.A = A
 
     def _lift(self, p_minus_g, rhs):
         self.K.mult(p_minus_g, self._k_work)
@@ -101,3 +116,16 @@ class ImplicitCouplingStep(ThetaStep):
         for obj in (self.K, self._k_work):
             if obj is not None:
                 obj.destroy()
+
+
+def nonzero_part(matrix):
+    """``matrix`` without its stored zeros (a coupling's elements of alpha = 0), as a new
+    AIJ matrix of the same layout."""
+    starts, columns, values = matrix.getValuesCSR()
+    keep = values != 0.0
+    rows = np.repeat(np.arange(len(starts) - 1), np.diff(starts))[keep]
+    counts = np.bincount(rows, minlength=len(starts) - 1)
+    starts = np.concatenate(([0], np.cumsum(counts))).astype(PETSc.IntType)
+    return PETSc.Mat().createAIJ(size=matrix.getSizes(),
+                                 csr=(starts, columns[keep], values[keep]),
+                                 comm=matrix.getComm())

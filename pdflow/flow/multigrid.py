@@ -264,6 +264,14 @@ class FlowMultigrid:
                 stencil.read(fine)
             self._set_level_operators(level)
 
+    def forget_operators(self):
+        """Drop the coarse operators, so that the next ``update`` forms them for a finest
+        matrix of another nonzero pattern."""
+        for level, operator in enumerate(self.coarse_operators):
+            if operator is not None:
+                operator.destroy()
+            self.coarse_operators[level] = None
+
     def _set_level_operators(self, level):
         """Give the PC's smoother of ``level`` its operator (the stencil shell where there is
         one) and matrix, and the PC itself if that is its finest level."""

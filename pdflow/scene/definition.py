@@ -36,6 +36,11 @@ GRID = Section({
                   doc="horizon delta = m_r dx; need not be an integer"),
     "quadrature": Choice(("moment-fitted", "full-volume"), default="moment-fitted",
                          doc="horizon quadrature; see peridynamics.family"),
+    "ranks_along": Choice(("auto", "x", "y"), default="auto",
+                          doc="the ranks' layout: auto, PETSc's near-square process grid; x, "
+                              "each rank a full-height strip (the cuts are lines x = const, "
+                              "so a crack along x stays inside a rank's block); y, the "
+                              "transpose. The answer does not depend on it"),
 })
 
 # Pa: a thousand times diamond. A stiffer solid (or pore fluid) is a slip of units, and near

@@ -10,7 +10,9 @@ units: SI
 # K_s = 33.3 GPa; S = n / K_w + (alpha - n) / K_s = 1.09e-10 1/Pa, M = 12 GPa,
 # S_1 = S + alpha^2 / M = 1.62e-10 1/Pa, loading efficiency alpha / (M S_1) = 0.41.
 domain: {width: 0.5, height: 1.0}
-grid: {dx: 0.005, m_r: 2.0}
+# the ranks in strips along x: the cuts are lines x = const, never along the crack's line,
+# where block Jacobi's blocks would split its channel (docs/performance.md)
+grid: {dx: 0.005, m_r: 2.0, ranks_along: x}
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0, damping: 2.0e3}
 boundaries: {left: symmetry, right: free, bottom: free, top: free}
 flow:

@@ -9,7 +9,9 @@ units: SI
 # kgd's body, rock and injection; only the rock's pores differ: S = n / K_w = 9.1e-11 1/Pa
 # (water in pores of a rigid skeleton), c = k / (mu S) = 0.033 m^2/s, sqrt(c t_end) = 2 cm.
 domain: {width: 0.5, height: 1.0}
-grid: {dx: 0.005, m_r: 2.0}
+# the ranks in strips along x: the cuts are lines x = const, never along the crack's line,
+# where block Jacobi's blocks would split its channel (docs/performance.md)
+grid: {dx: 0.005, m_r: 2.0, ranks_along: x}
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0, damping: 2.0e3}
 boundaries: {left: symmetry, right: free, bottom: free, top: free}
 flow:

@@ -12,7 +12,9 @@ units: SI
 # 0.02, S = n / K_w) and k = 1e-22 m^2, a diffusion length sqrt(k t / (mu S)) of 13 um: no
 # leak-off. The rate and time put 23 P-wave transits of the body into the run.
 domain: {width: 1.0, height: 2.0}
-grid: {dx: 0.005, m_r: 2.0}
+# the ranks in strips along x: the cuts are lines x = const, never along the crack's line,
+# where block Jacobi's blocks would split its channel (docs/performance.md)
+grid: {dx: 0.005, m_r: 2.0, ranks_along: x}
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0, damping: 2.0e3}
 boundaries: {left: symmetry, right: free, bottom: free, top: free}
 flow:

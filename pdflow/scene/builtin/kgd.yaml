@@ -9,7 +9,9 @@ units: SI
 # a tenth of the body's width. Impermeable rock: alpha = 0 outside the crack and k = 1e-20
 # m^2 (a diffusion length sqrt(4 k t / (mu S)) below 1 mm over the run: no leak-off).
 domain: {width: 0.5, height: 1.0}
-grid: {dx: 0.0025, m_r: 2.0}
+# the ranks in strips along x: the cuts are lines x = const, never along the crack's line,
+# where block Jacobi's blocks would split its channel (docs/performance.md)
+grid: {dx: 0.0025, m_r: 2.0, ranks_along: x}
 # light damping (a few waves' transits), against the injection's time scale of 10 ms
 material: {E: 10.0e9, nu: 0.25, rho: 1000.0, damping: 2.0e3}
 boundaries: {left: symmetry, right: free, bottom: free, top: free}

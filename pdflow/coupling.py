@@ -284,4 +284,4 @@ class DamageToFlow:
 
     def resumed(self):
         """The matrices were overwritten from a checkpoint: solvers must rebuild on them."""
-        self.flow.matrices.revision += 1
+        self.flow.matrices.overwritten()

@@ -112,3 +112,34 @@ def test_the_implicit_system_couples_only_where_a_biot_coefficient_does():
     y = (natural // nx + 0.5) * 0.01
     assert np.abs(y - 0.5).max() <= 2.5 * 0.01
     assert stored["A"] < 1.1 * stored["S"]
+
+
+def test_the_coupling_products_over_its_nonzero_elements_are_the_assembled_ones():
+    """kgd's coupling products (divergence, pressure force, the content form's jumps) run
+    over the elements of alpha != 0 only, a copy made again at each change of a Biot
+    coefficient, and give the assembled matrix's products to rounding."""
+    scene = load_scene("kgd", ["grid.dx=0.01", "time.t_end=1e-4", "output.times=[]"])
+    model = build(scene, MPI.COMM_SELF).model
+    model.start(None)
+    matrices = model.flow.matrices
+    revisions = [matrices.coupling_revision]
+    for _ in range(20):
+        model.advance()
+        revisions.append(matrices.coupling_revision)
+    assert 1 < len(set(revisions)) < len(revisions)      # some steps changed alpha, not all
+    for momentum in (False, True):
+        full = matrices.Qm if momentum else matrices.Qt
+        part = matrices.coupling_nonzero(momentum)
+        assert part is matrices.coupling_nonzero(momentum)       # kept until alpha changes
+        assert 0 < part.getInfo()["nz_used"] < 0.01 * full.getInfo()["nz_used"]
+        u, p = full.createVecs()
+        u.setArray(np.random.default_rng(1).standard_normal(u.getLocalSize()))
+        p.setArray(np.random.default_rng(2).standard_normal(p.getLocalSize()))
+        for product in ("mult", "multTranspose"):
+            x, y_full, y_part = (u, p, p.duplicate()) if product == "mult" else \
+                (p, u, u.duplicate())
+            getattr(full, product)(x, y_full)
+            getattr(part, product)(x, y_part)
+            scale = np.abs(y_full.getArray()).max()
+            assert scale > 0.0
+            assert np.abs(y_part.getArray() - y_full.getArray()).max() <= 1e-14 * scale

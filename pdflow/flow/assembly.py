@@ -24,6 +24,7 @@ from petsc4py import PETSc
 from pdflow import parallel
 
 from . import q1
+from .nonzero import NonzeroParts
 from .stencil import Q1Coupling
 
 # Element corners, counter-clockwise from the lower-left node: the order of q1.NODES.
@@ -177,6 +178,8 @@ class FlowMatrices:
         else:
             self.coupling = Q1Coupling(da_p, da_u, self.dx, self.mirror, self.element_ranges)
         self.revision = 0
+        self.coupling_revision = 0   # increases when a Biot coefficient changes
+        self._nonzero = NonzeroParts()
         self.change = None           # the last update (``ElementChange``)
         self._work = None            # a vector on da_p for the content form's products
         self.assemble()
@@ -297,13 +300,25 @@ class FlowMatrices:
             mat.zeroEntries()
             self._add(name, every, getattr(self, name).ravel()[self._source])
             mat.assemble()
+        self.overwritten()
+
+    def overwritten(self):
+        """The matrices' values changed wholesale (an assembly, a checkpoint read into them)."""
         self.revision += 1
+        self.coupling_revision += 1
+
+    def coupling_nonzero(self, momentum=False):
+        """The assembled Qt (Qm with ``momentum``) without its stored zeros (``NonzeroParts``):
+        its products are the assembled matrix's to rounding (the zeros only regroup PETSc's
+        sums), over the elements that couple only. Collective."""
+        name = "Qm" if momentum else "Qt"
+        return self._nonzero.of(name, getattr(self, name), self.coupling_revision)
 
     def divergence(self, du, out):
         """out = Qt du: the flow row's volumetric term of a displacement increment (a global
         vector of da_u). Collective."""
         if self.coupling is None:
-            self.Qt.mult(du, out)
+            self.coupling_nonzero().mult(du, out)
             return out
         return self.coupling.divergence(du, self.biot, out, key=("biot", self.revision))
 
@@ -313,7 +328,7 @@ class FlowMatrices:
         Collective."""
         momentum = self.momentum_biot is not None
         if self.coupling is None:
-            (self.Qm if momentum else self.Qt).multTranspose(p, out)
+            self.coupling_nonzero(momentum).multTranspose(p, out)
             return out
         name = "momentum_biot" if momentum else "biot"
         return self.coupling.pressure_force(p, getattr(self, name), out,
@@ -348,7 +363,7 @@ class FlowMatrices:
             self.S.mult(p, stored)                               # S_old p
             old_biot = self.biot.copy()
             if self.coupling is None:
-                self.Qt.mult(u, skeleton)
+                self.coupling_nonzero().mult(u, skeleton)
         touched = np.flatnonzero(changed.ravel()[self._source])
         sources = self._source[touched]
         differences = {}
@@ -366,6 +381,10 @@ class FlowMatrices:
         for mat, *_ in self._terms.values():
             mat.assemble()
         self.revision += 1
+        coupled = any(np.any(differences.get(name, 0.0) != 0.0)
+                      for name in ("biot", "momentum_biot"))
+        if parallel.anywhere(self.da_p.getComm().tompi4py(), bool(coupled)):
+            self.coupling_revision += 1
         zero = np.zeros(touched.size)
         self.change = ElementChange(self.revision, touched, differences.get("storage", zero),
                                     differences.get("mobility", zero))
@@ -392,7 +411,7 @@ class FlowMatrices:
         self.S.mult(p, self._work)
         stored.aypx(-1.0, self._work)
         if self.coupling is None:
-            self.Qt.mult(u, self._work)
+            self.coupling_nonzero().mult(u, self._work)
             skeleton.aypx(-1.0, self._work)
         else:
             # the coupling is linear in alpha: unchanged elements add exact zeros
@@ -421,9 +440,11 @@ class FlowMatrices:
         del self._terms["mobility"]
 
     def destroy(self):
+        self._nonzero.destroy({"Qt": self.Qt, "Qm": self.Qm})
         for mat, *_ in self._terms.values():
             mat.destroy()
         if self._work is not None:
             self._work.destroy()
         if self.coupling is not None:
             self.coupling.destroy()
+

@@ -5,7 +5,6 @@ drained solid only (docs/design.md, "The coupling implicit in the pressure step"
 import numpy as np
 from petsc4py import PETSc
 
-from pdflow import parallel
 from pdflow.flow.theta import ThetaStep
 
 
@@ -32,7 +31,7 @@ class ImplicitCouplingStep(ThetaStep):
             raise ValueError("the implicit coupling needs the assembled coupling "
                              "(FlowMatrices(assembled_coupling=True))")
         self.factor = float(factor)
-        self.K = self._k_biot = None
+        self.K = self._k_revision = None
         self._k_stale = False
         super().__init__(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
                          content_form)
@@ -46,16 +45,8 @@ class ImplicitCouplingStep(ThetaStep):
         """Never: the multigrid's levels keep AIJ (P^T A P of a 25-point A is 25-point)."""
         return np.inf
 
-    def _coupling_changed(self):
-        """Whether a Biot coefficient changed on any rank since K was formed (collective)."""
-        m = self.matrices
-        here = self._k_biot is None or any(
-            now is not None and not np.array_equal(now, then)
-            for now, then in zip((m.biot, m.momentum_biot), self._k_biot))
-        return parallel.anywhere(m.da_p.getComm().tompi4py(), here)
-
     def _build_system(self):
-        self._k_stale = self._coupling_changed()
+        self._k_stale = self._k_revision != self.matrices.coupling_revision
         if self._k_stale:
             self._built_revision = None                  # a full build, K with it
             if self.multigrid is not None:
@@ -63,24 +54,18 @@ class ImplicitCouplingStep(ThetaStep):
         super()._build_system()
         if self._k_stale:
             self.ksp.setOperators(self.A, self.A)
-            self._since_renewal = self.pc_lag            # a new pattern: a new factor
+            self.lag.renew_next()                        # a new pattern: a new factor
         self._k_stale = False
 
     def _form_coupling(self):
         """K = C Qt Qm^T (Qm: the momentum row's coupling, Qt where it has none)."""
         m = self.matrices
-        momentum = m.Qt if m.Qm is None else m.Qm
         if self.K is not None:
             # formed anew: PETSc 3.18's parallel A B^T fails to reuse its product
             self.K.destroy()
-        flow_row = nonzero_part(m.Qt)
-        momentum_row = flow_row if momentum is m.Qt else nonzero_part(momentum)
-        self.K = flow_row.matTransposeMult(momentum_row)
+        self.K = m.coupling_nonzero().matTransposeMult(m.coupling_nonzero(m.Qm is not None))
         self.K.scale(self.factor)
-        for part in {id(flow_row): flow_row, id(momentum_row): momentum_row}.values():
-            part.destroy()
-        self._k_biot = tuple(None if a is None else a.copy()
-                             for a in (m.biot, m.momentum_biot))
+        self._k_revision = m.coupling_revision
 
     def _sum_system(self):
         """A = S + theta dt H + K, unscaled, in the union of their patterns."""
@@ -116,16 +101,3 @@ class ImplicitCouplingStep(ThetaStep):
         for obj in (self.K, self._k_work):
             if obj is not None:
                 obj.destroy()
-
-
-def nonzero_part(matrix):
-    """``matrix`` without its stored zeros (a coupling's elements of alpha = 0), as a new
-    AIJ matrix of the same layout."""
-    starts, columns, values = matrix.getValuesCSR()
-    keep = values != 0.0
-    rows = np.repeat(np.arange(len(starts) - 1), np.diff(starts))[keep]
-    counts = np.bincount(rows, minlength=len(starts) - 1)
-    starts = np.concatenate(([0], np.cumsum(counts))).astype(PETSc.IntType)
-    return PETSc.Mat().createAIJ(size=matrix.getSizes(),
-                                 csr=(starts, columns[keep], values[keep]),
-                                 comm=matrix.getComm())

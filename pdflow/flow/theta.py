@@ -44,8 +44,9 @@ import numpy as np
 from petsc4py import PETSc
 
 from pdflow import parallel
-from pdflow.errors import InstabilityError, SceneError
+from pdflow.errors import InstabilityError
 from pdflow.flow import vcycle
+from pdflow.flow.lag import PreconditionerLag
 from pdflow.flow.multigrid import FlowMultigrid
 from pdflow.flow.operator import LIBRARY, ElementBlocks, StencilOperator
 from pdflow.flow.power import FlowPower
@@ -125,9 +126,7 @@ class ThetaStep:
         # decided before the PC is made: a PC made "mg" and then switched would keep PCMG's
         # use of the operator (a shell) for the factorisation of block Jacobi
         self.pc_type = option("pc_type", DEFAULTS["pc_type"])
-        self.pc_lag = self._preconditioner_lag()
-        self._since_renewal, self._fresh_iterations = 0, 0
-        self.renewals = 0
+        self.lag = PreconditionerLag(option("pc_lag", DEFAULTS["pc_lag"]), self.pc_type)
         self.multigrid = self.vcycle = None
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
@@ -159,31 +158,6 @@ class ThetaStep:
             self.vcycle = vcycle.install(ksp.getPC(), self.multigrid, self.stencil)
         ksp.setFromOptions()
         return ksp
-
-    def _preconditioner_lag(self):
-        """``pc_lag``: the solves a preconditioner's set-up (block Jacobi's or ASM's
-        factorisations) serves before it is made again from the current matrix."""
-        lag = option("pc_lag", DEFAULTS["pc_lag"])
-        if lag < 1:
-            raise SceneError(f"flow solver option pc_lag = {lag}: allowed are integers >= 1 "
-                             "(1: the preconditioner is made again at every changed matrix)")
-        if lag > 1 and self.pc_type == "mg":
-            raise SceneError(f"flow solver option pc_lag = {lag} needs a factorisation "
-                             "preconditioner (bjacobi, asm): pdflow's mg updates its levels "
-                             "where the coefficients changed at every step; remove pc_lag")
-        return lag
-
-    def _renew_preconditioner(self):
-        """Whether this solve sets the preconditioner up from the current matrix: every
-        ``pc_lag``-th solve, and at once when the last solve took more than twice the
-        iterations of the first one after the last renewal (the matrix moved away)."""
-        due = (self._since_renewal >= self.pc_lag
-               or self.iterations > 2 * self._fresh_iterations + 1)
-        if due or self.solves == 0:
-            self._since_renewal = 0
-            self.renewals += 1
-        self._since_renewal += 1
-        return due or self.solves == 0
 
     def track_power(self):
         """Account the step's energies from now on (``FlowPower``, output.energy)."""
@@ -234,7 +208,7 @@ class ThetaStep:
         """Change dt; the system matrix is rebuilt at the next step."""
         if float(dt) != self.dt:
             self.dt, self._built_revision, self._scale = float(dt), None, None
-            self._since_renewal = self.pc_lag      # the scale changed: renew at once
+            self.lag.renew_next()                  # the scale changed
 
     def _build_system(self):
         """A from the current coefficients, and what is read out of it: the stencil
@@ -353,13 +327,13 @@ class ThetaStep:
             work.copy(self._divergence)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
-        renew = self.pc_lag == 1 or self._renew_preconditioner()
-        if self.pc_lag > 1:
+        if self.lag.lag > 1:
+            renew = self.lag.renew(self.iterations)
             self.ksp.getPC().setReusePreconditioner(not renew)
         self.ksp.solve(rhs, p)
         self._check_convergence()
-        if renew:
-            self._fresh_iterations = self.iterations
+        if self.lag.lag > 1:
+            self.lag.solved(renew, self.iterations)
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
         self._solved(p)
         if self.floor is not None:
@@ -440,9 +414,7 @@ class ThetaStep:
                 "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
                 "iterations_total": self.total_iterations,
                 "iterations_mean": self.total_iterations / max(self.solves, 1),
-                "iterations_max": self.max_iterations,
-                "pc_lag": self.pc_lag,
-                "pc_renewals": self.renewals if self.pc_lag > 1 else None}
+                "iterations_max": self.max_iterations, **self.lag.statistics()}
 
     def destroy(self):
         self.ksp.destroy()

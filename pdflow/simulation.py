@@ -185,7 +185,8 @@ def base_summary(scene, comm, grid, family):
         "mpi_size": comm.size,
         "grid": {"nx": grid.nx, "ny": grid.ny, "points": grid.points, "dx": grid.dx,
                  "horizon": family.horizon, "neighbours": family.size,
-                 "ghost_width": grid.ghost, "quadrature": family.quadrature},
+                 "ghost_width": grid.ghost, "quadrature": family.quadrature,
+                 "process_grid": list(grid.da_vector.getProcSizes())},
         "pd_kernel": (f"compiled ({kernels.osb_fast.instruction_set()} code)"
                       if kernels.available() else "numpy reference"),
         "parameters": scene,

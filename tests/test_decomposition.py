@@ -49,7 +49,9 @@ def test_kgd_in_strips_along_x_keeps_the_crack_in_a_block_and_its_answer(pdflow,
         result = pdflow(["run", "kgd", "-o", out, *sets(*KGD_1MS, f"grid.ranks_along={layout}")],
                         ranks=2)
         assert result.returncode == 0, result.stderr
-        runs[layout] = (read_history(out), read_summary(out)["flow_solver"])
+        summary = read_summary(out)
+        runs[layout] = (read_history(out), summary["flow_solver"])
+        assert summary["grid"]["process_grid"] == {"auto": [1, 2], "x": [2, 1]}[layout]
     (along_y, cut), (along_x, strips) = runs["auto"], runs["x"]
     assert np.array_equal(along_x["crack_length"], along_y["crack_length"])
     close_to(along_x, along_y, 1e-7)

@@ -327,13 +327,11 @@ class ThetaStep:
             work.copy(self._divergence)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
-        if self.lag.lag > 1:
-            renew = self.lag.renew(self.iterations)
-            self.ksp.getPC().setReusePreconditioner(not renew)
+        renew = self.lag.renew(self.iterations)
+        self.ksp.getPC().setReusePreconditioner(not renew)
         self.ksp.solve(rhs, p)
         self._check_convergence()
-        if self.lag.lag > 1:
-            self.lag.solved(renew, self.iterations)
+        self.lag.solved(renew, self.iterations)
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
         self._solved(p)
         if self.floor is not None:

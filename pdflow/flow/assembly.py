@@ -178,7 +178,7 @@ class FlowMatrices:
         else:
             self.coupling = Q1Coupling(da_p, da_u, self.dx, self.mirror, self.element_ranges)
         self.revision = 0
-        self.coupling_revision = 0   # increases when a Biot coefficient changes
+        self.coupling_revision = 0   # the assembled coupling: up when a Biot coefficient changes
         self._nonzero = NonzeroParts()
         self.change = None           # the last update (``ElementChange``)
         self._work = None            # a vector on da_p for the content form's products
@@ -381,10 +381,10 @@ class FlowMatrices:
         for mat, *_ in self._terms.values():
             mat.assemble()
         self.revision += 1
-        coupled = any(np.any(differences.get(name, 0.0) != 0.0)
-                      for name in ("biot", "momentum_biot"))
-        if parallel.anywhere(self.da_p.getComm().tompi4py(), bool(coupled)):
-            self.coupling_revision += 1
+        if self.coupling is None:
+            coupled = any(np.any(differences.get(n, 0.0) != 0.0) for n in ("biot", "momentum_biot"))
+            if parallel.anywhere(self.da_p.getComm().tompi4py(), bool(coupled)):
+                self.coupling_revision += 1
         zero = np.zeros(touched.size)
         self.change = ElementChange(self.revision, touched, differences.get("storage", zero),
                                     differences.get("mobility", zero))

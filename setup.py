@@ -63,6 +63,10 @@ Q1_KERNEL = kernel("pdflow.flow._q1_kernel", "pdflow/flow/q1_kernel.c", "Q1",
 MG_KERNEL = kernel("pdflow.flow._mg_kernel", "pdflow/flow/mg_kernel.c", "MG",
                    KERNEL_CFLAGS + USER_CFLAGS)
 
+# Block Jacobi's ICC(0) blocks (pdflow/flow/ic_kernel.c); without it PETSc's factor them.
+IC_KERNEL = kernel("pdflow.flow._ic_kernel", "pdflow/flow/ic_kernel.c", "IC",
+                   KERNEL_CFLAGS + USER_CFLAGS)
+
 
 class build_ext_always(build_ext):
     """Rebuild the kernel on every install: a change of PDFLOW_KERNEL_CFLAGS does not show in
@@ -78,7 +82,7 @@ setup(
     description="Hybrid FEM/peridynamic model of dynamic fracture in saturated porous solids",
     packages=find_packages(include=["pdflow", "pdflow.*"]),
     package_data={"pdflow.scene": ["builtin/*.yaml"]},
-    ext_modules=[OSB_KERNEL, Q1_KERNEL, MG_KERNEL],
+    ext_modules=[OSB_KERNEL, Q1_KERNEL, MG_KERNEL, IC_KERNEL],
     cmdclass={"build_ext": build_ext_always},
     python_requires=">=3.9",
     install_requires=["numpy", "pyyaml", "matplotlib"],

@@ -51,14 +51,15 @@ def versions_and_problems():
         problems.append("h5py is not importable")
     from pdflow import threads
     lines += threads.report()
-    from pdflow.flow import operator, stencil
+    from pdflow.flow import block_ic, operator, stencil
     from pdflow.peridynamics.kernels import osb_fast
     # the clone of the PD kernel that this CPU runs is chosen at load time (osb_kernel.c)
     pd_path = f", {osb_fast.instruction_set()} code" if osb_fast.NATIVE.available else ""
     for label, module, path, fallback in (
             ("PD kernel", osb_fast, pd_path, "numpy reference (about 10x slower)"),
             ("Q1 coupling", stencil, "", "numpy (a few times slower)"),
-            ("Stencil", operator, "", "the assembled matrix, PCMG's own levels (slower)")):
+            ("Stencil", operator, "", "the assembled matrix, PCMG's own levels (slower)"),
+            ("Block IC", block_ic, "", "PETSc's block Jacobi / ICC (slower set-up)")):
         if module.NATIVE.available:
             lines.append(f"{label:<11} compiled ({module.__name__}{path})")
         else:

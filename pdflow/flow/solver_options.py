@@ -5,7 +5,7 @@ the scene (``flow.solver``, a mapping of PETSc option names without the prefix, 
 short form ``flow.preconditioner``), and the command line (``-flow_pc_type mg``). The
 defaults and the scene's options are written into PETSc's options database, except where
 the command line set an option, and the solver reads them all with ``setFromOptions``, so
-what a run used is what ``-options_view`` shows. Eight options are pdflow's own rather than
+what a run used is what ``-options_view`` shows. Nine options are pdflow's own rather than
 PETSc's: ``mg_fused`` (the multigrid's stencil levels run as compiled loops,
 pdflow/flow/vcycle.py), ``mg_fused_single`` (those loops in single precision, CG around them
 in double), ``stencil_operator`` (CG multiplies by the 9-point stencil read out of the
@@ -15,8 +15,10 @@ coefficient changes are applied to the system, its stencil and coarse operators 
 changed, instead of rebuilding them, pdflow/flow/theta.py), ``mg_stencil_min_nodes`` (a
 multigrid level smooths with its stencil from this many nodes a rank on),
 ``mg_coarse_max_nodes`` (the multigrid's coarsest level is the first of at most this many
-nodes, 0 for as coarse as the grid goes; both pdflow/flow/multigrid.py) and ``pc_lag`` (the
-solves a factorisation preconditioner serves before it is made again, pdflow/flow/theta.py).
+nodes, 0 for as coarse as the grid goes; both pdflow/flow/multigrid.py), ``pc_lag`` (the
+solves a factorisation preconditioner serves before it is made again, pdflow/flow/theta.py)
+and ``ic_compiled`` (block Jacobi's ICC(0) blocks factored and solved by compiled loops,
+pdflow/flow/block_ic.py).
 """
 
 from petsc4py import PETSc
@@ -51,6 +53,7 @@ DEFAULTS = {
     "mg_fused": True,
     "mg_fused_single": False,
     "pc_lag": 1,
+    "ic_compiled": True,
 }
 
 # The options this process wrote, so that a second build in the same process (tests) can

@@ -45,7 +45,7 @@ from petsc4py import PETSc
 
 from pdflow import parallel
 from pdflow.errors import InstabilityError
-from pdflow.flow import vcycle
+from pdflow.flow import block_ic, vcycle
 from pdflow.flow.lag import PreconditionerLag
 from pdflow.flow.multigrid import FlowMultigrid
 from pdflow.flow.operator import LIBRARY, ElementBlocks, StencilOperator
@@ -127,7 +127,7 @@ class ThetaStep:
         # use of the operator (a shell) for the factorisation of block Jacobi
         self.pc_type = option("pc_type", DEFAULTS["pc_type"])
         self.lag = PreconditionerLag(option("pc_lag", DEFAULTS["pc_lag"]), self.pc_type)
-        self.multigrid = self.vcycle = None
+        self.multigrid = self.vcycle = self.block_ic = None
         if self.pc_type == "mg":
             self.multigrid = FlowMultigrid(
                 matrices.da_p, self._mg_stencil_min_nodes(),
@@ -146,6 +146,8 @@ class ThetaStep:
         ksp.setOptionsPrefix(PREFIX)
         ksp.setOperators(self.operator(), self.A)
         ksp.getPC().setType(self.pc_type)
+        if block_ic.compiled(self.pc_type):
+            self.block_ic = block_ic.install(ksp.getPC())
         # the step passes 2 p^n - p^{n-1} as the first guess for p^{n+1}
         ksp.setInitialGuessNonzero(True)
         fused = self.multigrid is not None and vcycle.fusable(self.multigrid, self.stencil)
@@ -383,21 +385,26 @@ class ThetaStep:
                 facts={"reason": self.reason, "iterations": self.iterations})
 
     def pc_name(self):
-        """The preconditioner's PETSc name ("mg" for the fused cycle, a Python PC)."""
-        return "mg" if self.vcycle is not None else self.ksp.getPC().getType()
+        """The preconditioner's PETSc name (of what the fused cycle and the compiled blocks,
+        Python PCs, compute)."""
+        if self.vcycle is not None:
+            return "mg"
+        return "bjacobi" if self.block_ic is not None else self.ksp.getPC().getType()
 
     def statistics(self):
         """The solver and its iteration counts so far, for a run's summary (collective-free:
         every rank holds the same counts)."""
         pc = self.ksp.getPC()
         sub = None
-        if pc.getType() == "bjacobi":
+        if self.pc_name() == "bjacobi":
             # as the blocks read it from the options database (petsc4py 3.18 has no
             # PCBJacobiGetSubKSP)
             options = PETSc.Options(f"{PREFIX}sub_")
             sub = options.getString("pc_type", "ilu")
             if sub in ("icc", "ilu"):
                 sub += f"({options.getInt('pc_factor_levels', 0)})"
+            if self.block_ic is not None:
+                sub += f", compiled, {self.block_ic.shifts} shifted"
         elif self.vcycle is not None:
             sub = (f"{len(self.multigrid.levels)} levels ({self.vcycle.levels()} fused), "
                    + " > ".join(self.multigrid.sizes()))
@@ -416,8 +423,9 @@ class ThetaStep:
 
     def destroy(self):
         self.ksp.destroy()
-        if self.vcycle is not None:
-            self.vcycle.release()
+        for python_pc in (self.vcycle, self.block_ic):
+            if python_pc is not None:
+                python_pc.release()
         for stencil in (self.h_stencil, self.stencil):   # the sharing one first
             if stencil is not None:
                 stencil.destroy()

@@ -20,12 +20,10 @@ reads it: b, the residual, the coarse correction and the corrected x, four a lev
 cycle.
 """
 
-import atexit
-import weakref
-
 import numpy as np
 from petsc4py import PETSc
 
+from . import python_pc
 from .operator import LIBRARY, RingExchange, ghosted_layout
 from .solver_options import DEFAULTS, PREFIX, option
 
@@ -171,51 +169,11 @@ class _SingleWeights:
 
 
 def install(pc, multigrid, fine):
-    """Make ``pc`` the fused cycle, under a prefix of its own, so that the KSP's
-    setFromOptions does not make it the options' ``pc_type`` again; returns its context,
-    which the caller releases."""
+    """Make ``pc`` the fused cycle (python_pc.install); returns its context, which the caller
+    releases."""
     cycle = FusedVCycle(multigrid, fine)
-    pc.setOptionsPrefix(PREFIX + "fused_")
-    pc.setType(PETSc.PC.Type.PYTHON)
-    pc.setPythonContext(_Context(cycle))
-    _HELD[id(cycle)] = pc                     # (a wrapper holds a reference of its own)
+    python_pc.install(pc, cycle, PREFIX + "fused_")
     return cycle
-
-
-# The fused PCs not yet released, held here so that none is dropped into petsc4py's garbage
-# (a dropped parallel object is freed by PetscFinalize, after the interpreter's end, and a
-# Python PC freed then calls into it and crashes the exit).
-_HELD = {}
-
-
-@atexit.register           # before PetscFinalize (registered at PETSc's import, run after)
-def _detach_held():
-    """Detach the PCs still held while Python runs: nothing calls back later."""
-    if PETSc.Sys.isInitialized() and not PETSc.Sys.isFinalized():
-        for pc in _HELD.values():
-            _detach(pc)
-
-
-def _detach(pc):
-    """Make pc a plain PC without operators (they may be Python shells), so that a wrapper
-    of it kept elsewhere and freed at PetscFinalize calls no Python."""
-    pc.setType(PETSc.PC.Type.NONE)
-    pc.reset()
-
-
-class _Context:
-    """What the PC holds: a weak reference to the cycle, so that the cycle and its PETSc
-    objects go with the solver that owns it (petsc4py 3.18 keeps a Python PC's context
-    alive past the PC's destruction)."""
-
-    def __init__(self, cycle):
-        self.cycle = weakref.ref(cycle)
-
-    def setUp(self, pc):
-        self.cycle().setUp(pc)
-
-    def apply(self, pc, b, y):
-        self.cycle().apply(pc, b, y)
 
 
 class FusedVCycle:
@@ -339,10 +297,7 @@ class FusedVCycle:
     def release(self):
         """Destroy the PETSc objects (not named destroy: petsc4py would call that with the
         PC as it destroys it)."""
-        held = _HELD.pop(id(self), None)
-        if held is not None:
-            _detach(held)
-            held.destroy()
+        python_pc.release(self)
         self.inner.destroy()
         self.inner_ring.destroy()
         for obj in (self.inner_b, self.inner_x):

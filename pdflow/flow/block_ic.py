@@ -6,7 +6,7 @@ matrix changes, every step of a fractured run, and its numeric phase and triangu
 are general sparse code (docs/performance.md). This PC is the same preconditioner: the
 incomplete Cholesky factor L D L^T of level k of the rank's diagonal block (the pattern made
 once a pattern of the block's), made in ic_kernel.c's loops from the block's own arrays (read in place) and
-applied by its forward and backward solves. Where a pivot is not positive the factor is made
+applied by its forward and backward solves (both by the rows of L^T). Where a pivot is not positive the factor is made
 again of the block with its diagonal raised by a factor 1 + shift (shift 1e-6, 1e-5, ...), as
 PETSc's positive-definite shift does; ``shifts`` counts those.
 """
@@ -33,7 +33,7 @@ SIGNATURES = {
     "ic_pairs": (_n, [_n, _p, _p, _n] + [_p] * 4),
     "ic_factor": (_n, [_n] + [_p] * 8 + [_d] + [_p] * 3),
     "ic_transpose": (None, [_n] + [_p] * 3),
-    "ic_solve": (None, [_n] + [_p] * 9),
+    "ic_solve": (None, [_n] + [_p] * 6),
 }
 NATIVE = native.load("compiled block IC", LIBRARY_PATH, SOURCE_PATH, "ic", SIGNATURES)
 LIBRARY = NATIVE.library
@@ -157,7 +157,7 @@ class BlockIC:
         self.uval = np.zeros(max(count, 1))
         # (addresses once a pattern: numpy's ctypes attribute costs microseconds a call)
         self._solve_args = (self.n, *(_address(a) for a in (
-            self.lptr, self.lcol, self.lval, self.uptr, self.ucol, self.uval, self.dinv)))
+            self.uptr, self.ucol, self.uval, self.dinv)))
 
     def _factor(self, values):
         shift = 0.0

@@ -12,8 +12,8 @@
  * the sum over the pairs (j) that ic_pairs lists once a pattern (a scatter of row i's
  * positions into ``where`` finds them).  A pivot D_i <= PIVOT_TOL a_ii stops the
  * factorisation and returns i + 1 (the caller shifts the diagonal and tries again); 0 on
- * success.  The solve z = (L D L^T)^-1 r runs forward by L's rows and backward by L^T's
- * (its CSR made once a pattern, its values gathered after each factorisation).  Plain C,
+ * success.  The solve z = (L D L^T)^-1 r reads L^T's rows only (its CSR made once a
+ * pattern, its values gathered after each factorisation), both ways.  Plain C,
  * standard headers only.
  */
 #include <stddef.h>
@@ -151,7 +151,7 @@ void ic_transpose(idx count, const ind *perm, const double *lval, double *uval)
 }
 
 /* s - sum of row i's entries times z, in two partial sums, so that a row waits on half the
- * chain of the rows it reads */
+ * chain of the rows it reads (the backward solve's z_i waits on z_i+1, z_i+2) */
 static inline double less_row(double s, idx i, const ind *ptr, const ind *col,
                               const double *val, const double *z)
 {
@@ -166,14 +166,18 @@ static inline double less_row(double s, idx i, const ind *ptr, const ind *col,
     return s + t;
 }
 
-/* z = (L D L^T)^-1 r: forward by L's rows, backward by L^T's (uptr, ucol, uval), D^-1 in
- * the backward pass */
-void ic_solve(idx n, const ind *lptr, const ind *lcol, const double *lval, const ind *uptr,
-              const ind *ucol, const double *uval, const double *dinv, const double *r,
-              double *z)
+/* z = (L D L^T)^-1 r by L^T's rows (uptr, ucol, uval) alone: forward as scatters of each
+ * finished z_i along its row, backward as gathers, D^-1 in the backward pass */
+void ic_solve(idx n, const ind *uptr, const ind *ucol, const double *uval, const double *dinv,
+              const double *r, double *z)
 {
     for (idx i = 0; i < n; i++)
-        z[i] = less_row(r[i], i, lptr, lcol, lval, z);
+        z[i] = r[i];
+    for (idx i = 0; i < n; i++) {
+        double x = z[i];
+        for (idx e = uptr[i]; e < uptr[i + 1]; e++)
+            z[ucol[e]] -= uval[e] * x;
+    }
     for (idx i = n - 1; i >= 0; i--)
         z[i] = less_row(z[i] * dinv[i], i, uptr, ucol, uval, z);
 }

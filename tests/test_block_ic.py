@@ -116,6 +116,20 @@ def test_a_failed_pivot_is_shifted_to_ic0_of_the_raised_diagonal():
     blocks.release()
 
 
+def test_on_a_dense_block_ic0_is_cholesky_and_solves_exactly():
+    """No entry is dropped: the apply is A^-1 b (and the numeric phase lists more index pairs
+    than its first guess of room, which it then doubles)."""
+    rng = np.random.default_rng(4)
+    M = rng.normal(size=(16, 16))
+    dense = M @ M.T + 16.0 * np.eye(16)
+    pc, blocks = compiled_pc(seq_matrix(dense), 0)
+    assert blocks.pstart[-1] > 4 * blocks.lptr[-1]
+    b = rng.normal(size=16)
+    y = applied(pc, seq_matrix(dense), PETSc.Vec().createWithArray(b, comm=PETSc.COMM_SELF))
+    assert np.allclose(y.getArray(), np.linalg.solve(dense, b), rtol=1e-12, atol=0.0)
+    blocks.release()
+
+
 def test_an_indefinite_matrix_is_refused_naming_its_row():
     dense = np.diag([2.0, 3.0, -1.0, 2.0]) + np.diag([0.1] * 3, 1) + np.diag([0.1] * 3, -1)
     with pytest.raises(block_ic.FactorError, match=r"block IC\(0\)\): pivot of row 2 not "

@@ -113,11 +113,21 @@ class BlockIC:
         self.factorisations += 1
 
     def _take_pattern(self, block):
+        """What a pattern of the block fixes: L's pattern, the numeric phase's pairs, L^T."""
         ptr, col = (np.asarray(a, dtype=np.intc) for a in block.getRowIJ())
-        n = len(ptr) - 1
-        self.n = n
-        self.lptr, self.dpos = np.zeros(n + 1, np.intc), np.zeros(n, np.intc)
+        self.n = n = len(ptr) - 1
         self.where = np.full(n, -1, np.intc)
+        count = self._lower_pattern(ptr, col)
+        self.lval, self.ld = np.zeros(max(count, 1)), np.zeros(max(count, 1))
+        self.dinv = np.zeros(n)
+        self._list_pairs(count)
+        self._take_transpose(count)
+
+    def _lower_pattern(self, ptr, col):
+        """L's pattern of level ``levels`` (lptr, lcol), where each entry is in A (amap) and
+        the diagonals (dpos); returns L's entry count."""
+        n = self.n
+        self.lptr, self.dpos = np.zeros(n + 1, np.intc), np.zeros(n, np.intc)
         room = len(col) * (1 + self.levels)
         while True:
             self.lcol, self.amap = np.zeros(room, np.intc), np.zeros(room, np.intc)
@@ -132,18 +142,19 @@ class BlockIC:
         if count < 0:
             raise ValueError(f"block IC: row {-count - 1} of the diagonal block has no "
                              "diagonal entry")
-        self.lval, self.ld = np.zeros(max(count, 1)), np.zeros(max(count, 1))
-        self.dinv = np.zeros(n)
-        self._take_transpose(count)
+        return count
+
+    def _list_pairs(self, count):
+        """The numeric phase's index pairs of each L entry (pstart, pat, pf)."""
         self.pstart = np.zeros(count + 1, np.intc)
         room = 4 * count
         while True:
             self.pat, self.pf = np.zeros(room, np.intc), np.zeros(room, np.intc)
-            pairs = LIBRARY.ic_pairs(n, _address(self.lptr), _address(self.lcol), room,
+            pairs = LIBRARY.ic_pairs(self.n, _address(self.lptr), _address(self.lcol), room,
                                      _address(self.pstart), _address(self.pat),
                                      _address(self.pf), _address(self.where))
             if pairs >= 0:
-                break
+                return
             self.where.fill(-1)
             room *= 2
 

@@ -126,8 +126,29 @@ def test_the_implicit_coupling_gives_the_same_crack_on_1_2_and_3_ranks(pdflow, t
             assert np.abs(h[column] - reference[column]).max() <= 1e-7 * scale, (ranks, column)
 
 
+@pytest.mark.slow
+def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes(
+        pdflow, tmp_path):
+    """kgd-transition (a tough rock, its crack opening by jumps faster than the fluid follows,
+    under a floor at -0.1 MPa) at 1 cm to 3 ms: the floor's raise also opens the solid by
+    K of it in the step, and the vapour takes (S + K) 1 of it, so the ledger closes at every
+    sample. The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
+    ms there) in a third of its 2749 steps."""
+    out = tmp_path / "out"
+    result = pdflow(["run", "kgd-transition", "-o", out, *IMPLICIT,
+                     *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]")])
+    assert result.returncode == 0, result.stderr
+    history = read_history(out)
+    assert history["volume_cavitated"].max() > 1e-8                  # the floor acted
+    injected = np.maximum(history["volume_injected"], 1e-12)
+    assert np.abs(history["volume_residual"] / injected).max() < 1e-10
+    t, length = history["time"], history["crack_length"]
+    for at, expected in ((1e-3, 0.03), (2e-3, 0.04), (3e-3, 0.05)):
+        assert length[np.searchsorted(t, at * (1 - 1e-9)) - 1] == pytest.approx(expected)
+    assert read_summary(out)["steps"] == 889
+
+
 @pytest.mark.parametrize("overrides, message", [
-    (["flow.min_pressure=-1e5"], "flow.coupling_step = implicit takes no cavitation floor"),
     (["output.energy=true"], "flow.coupling_step = implicit has no energy account yet"),
     (["fracture.volume_coupling=paper"], "flow.coupling_step = implicit needs "
                                          "fracture.volume_coupling = conserved"),

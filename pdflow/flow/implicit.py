@@ -33,6 +33,7 @@ class ImplicitCouplingStep(ThetaStep):
         self.factor = float(factor)
         self.K = self._k_revision = None
         self._k_stale = False
+        self._k_row_sums = self._k_row_sums_revision = None
         super().__init__(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
                          content_form)
 
@@ -92,9 +93,24 @@ class ImplicitCouplingStep(ThetaStep):
         rhs.axpy(-self._scale, self._k_work)
 
     def _solved(self, p):
-        """K p^{n+1}, the skeleton's volume change the pressure makes, into the ledger."""
+        """K p^{n+1}, the skeleton's volume change the pressure makes, into the ledger (of
+        the final pressure, the floor's raise included: the solid moves by C Q of it)."""
         self.K.mult(p, self._k_work)
         self.ledger.record_skeleton(self._k_work)
+
+    def _floor_storage(self):
+        """(S + K) 1: a raise of the pressure at a node after the solve also opens the solid
+        by K of it in the same step (u^{n+1} = u* + C Q p^{n+1}), a volume the vapour fills
+        too; summed over the nodes the ledger's stored, skeleton and cavitated terms then
+        close (K symmetric)."""
+        if self._k_row_sums_revision != self._k_revision:
+            ones = self._k_work.duplicate()
+            ones.set(1.0)
+            self.K.mult(ones, self._k_work)
+            ones.destroy()
+            self._k_row_sums = self._k_work.getArray(readonly=True).copy()
+            self._k_row_sums_revision = self._k_revision
+        return super()._floor_storage() + self._k_row_sums
 
     def destroy(self):
         super().destroy()

@@ -335,9 +335,9 @@ class ThetaStep:
         self._check_convergence()
         self.lag.solved(renew, self.iterations)
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
-        self._solved(p)
         if self.floor is not None:
             self._cavitate(p)
+        self._solved(p)
         if self.power is not None:
             self.power.record(self, p, self.p_previous, q,
                               self._divergence if coupled else None, jumps)
@@ -349,8 +349,12 @@ class ThetaStep:
         p^n - g (nothing here; ``ImplicitCouplingStep``)."""
 
     def _solved(self, p):
-        """Book what the solution moves beyond S and H before the ledger reads the step's
-        pressures (nothing here; ``ImplicitCouplingStep``)."""
+        """Book what the step's final pressure moves beyond S and H before the ledger reads
+        the step's pressures (nothing here; ``ImplicitCouplingStep``)."""
+
+    def _floor_storage(self):
+        """Each node's volume per unit pressure that the floor's raise takes (S 1)."""
+        return self.ledger.row_sums.getArray(readonly=True)
 
     def _cavitate(self, p):
         """The floor as vapour, node by node (a splitting of the lag's complementarity): where
@@ -359,7 +363,7 @@ class ThetaStep:
         above the floor, the liquid fills the vapour first and the pressure returns towards
         the floor by what it filled. So a lag is an empty crack, filled with liquid only as
         its vapour goes, and the fluid content less the vapour is what the flux brought."""
-        storage = self.ledger.row_sums.getArray(readonly=True)
+        storage = self._floor_storage()
         with p as values:
             raised = np.maximum(self.floor - values, 0.0)
             values += raised

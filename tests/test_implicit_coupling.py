@@ -132,7 +132,7 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     """kgd-transition (a tough rock, its crack opening by jumps faster than the fluid follows,
     under a floor at -0.1 MPa) at 1 cm to 3 ms: the floor's raise also opens the solid by
     K of it in the step, and the vapour takes (S + K) 1 of it, so the ledger closes at every
-    sample. The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
+    sample, with the scene's fluid and a ten times stiffer one. The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
     ms there) in a third of its 2749 steps."""
     out = tmp_path / "out"
     result = pdflow(["run", "kgd-transition", "-o", out, *IMPLICIT,
@@ -146,6 +146,16 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     for at, expected in ((1e-3, 0.03), (2e-3, 0.04), (3e-3, 0.05)):
         assert length[np.searchsorted(t, at * (1 - 1e-9)) - 1] == pytest.approx(expected)
     assert read_summary(out)["steps"] == 889
+    # a ten times stiffer fluid: more of the opening is vapour, the ledger closes as well
+    stiff = tmp_path / "stiff"
+    result = pdflow(["run", "kgd-transition", "-o", stiff, *IMPLICIT,
+                     *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]",
+                           "flow.fluid_bulk_modulus=2.2e10")])
+    assert result.returncode == 0, result.stderr
+    history = read_history(stiff)
+    assert history["volume_cavitated"].max() > 1e-6
+    injected = np.maximum(history["volume_injected"], 1e-12)
+    assert np.abs(history["volume_residual"] / injected).max() < 1e-10
 
 
 @pytest.mark.parametrize("overrides, message", [

@@ -131,7 +131,7 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
         pdflow, tmp_path):
     """kgd-transition (a tough rock, its crack opening by jumps faster than the fluid follows,
     under a floor at -0.1 MPa) at 1 cm to 3 ms: the floor's raise also opens the solid by
-    K of it in the step, and the vapour takes (S + K) 1 of it, so the ledger closes at every
+    K of it in the step, and the vapour takes S 1 + K^T 1 of it, so the ledger closes at every
     sample, with the scene's fluid and a ten times stiffer one. The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
     ms there) in a third of its 2749 steps."""
     out = tmp_path / "out"

@@ -99,14 +99,14 @@ class ImplicitCouplingStep(ThetaStep):
         self.ledger.record_skeleton(self._k_work)
 
     def _floor_storage(self):
-        """(S + K) 1: a raise of the pressure at a node after the solve also opens the solid
-        by K of it in the same step (u^{n+1} = u* + C Q p^{n+1}), a volume the vapour fills
-        too; summed over the nodes the ledger's stored, skeleton and cavitated terms then
-        close (K symmetric)."""
+        """S 1 + K^T 1: a raise of the pressure at a node after the solve also opens the
+        solid by K of it in the same step (u^{n+1} = u* + C Q p^{n+1}), a volume the vapour
+        fills too; summed over the nodes the ledger's stored, skeleton (1^T K r) and
+        cavitated terms then close (K^T 1 = K 1 where Qm = Qt)."""
         if self._k_row_sums_revision != self._k_revision:
             ones = self._k_work.duplicate()
             ones.set(1.0)
-            self.K.mult(ones, self._k_work)
+            self.K.multTranspose(ones, self._k_work)
             ones.destroy()
             self._k_row_sums = self._k_work.getArray(readonly=True).copy()
             self._k_row_sums_revision = self._k_revision

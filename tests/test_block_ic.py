@@ -157,6 +157,14 @@ def test_the_compiled_blocks_stand_in_only_for_what_they_compute(options, compil
             database.delValue(key)
 
 
+def test_petsc_functions_missing_make_the_blocks_petscs_with_the_reason(monkeypatch):
+    monkeypatch.setitem(block_ic.PETSC_SIGNATURES, "MatNoSuchFunction", [])
+    library, reason = block_ic.petsc_functions()
+    assert library is None
+    assert "PETSc's functions not found through petsc4py" in reason
+    assert "MatNoSuchFunction" in reason
+
+
 def kgd_runs(pdflow, tmp_path, ranks):
     """kgd at 1 cm to 1 ms with the compiled blocks and with PETSc's: (history, solver) each."""
     runs = {}

@@ -35,20 +35,35 @@ SIGNATURES = {
     "ic_transpose": (None, [_n] + [_p] * 3),
     "ic_solve": (None, [_n] + [_p] * 6),
 }
-NATIVE = native.load("compiled block IC", LIBRARY_PATH, SOURCE_PATH, "ic", SIGNATURES)
-LIBRARY = NATIVE.library
 
 # The options under which this PC is PETSc's block Jacobi, one ICC(k) block a rank.
 COMPILED_AS = {"pc_type": "bjacobi", "sub_pc_type": "icc"}
 LEVELS = ("0", "1")
 FIRST_SHIFT, LAST_SHIFT = 1e-6, 1.0
 
-# PETSc's own functions, found through petsc4py's module (dlsym searches its dependencies):
-# the block's values in place, and its pattern's state.
-_PETSC = ctypes.CDLL(PETSc.__file__)
-_PETSC.MatSeqAIJGetArrayRead.argtypes = [_p, ctypes.POINTER(_p)]
-_PETSC.MatSeqAIJRestoreArrayRead.argtypes = [_p, ctypes.POINTER(_p)]
-_PETSC.MatGetNonzeroState.argtypes = [_p, ctypes.POINTER(ctypes.c_int64)]
+PETSC_SIGNATURES = {"MatSeqAIJGetArrayRead": [_p, ctypes.POINTER(_p)],
+                    "MatSeqAIJRestoreArrayRead": [_p, ctypes.POINTER(_p)],
+                    "MatGetNonzeroState": [_p, ctypes.POINTER(ctypes.c_int64)]}
+
+
+def petsc_functions():
+    """PETSc's own functions the blocks read through (the block's values in place, its
+    pattern's state), found through petsc4py's module, whose dependencies dlsym searches;
+    (library, None) or (None, why not)."""
+    try:
+        library = ctypes.CDLL(PETSc.__file__)
+        for name, argtypes in PETSC_SIGNATURES.items():
+            getattr(library, name).argtypes = argtypes
+    except (OSError, AttributeError) as error:
+        return None, f"compiled block IC: PETSc's functions not found through petsc4py ({error})"
+    return library, None
+
+
+_PETSC, _WHY_NOT = petsc_functions()
+NATIVE = native.load("compiled block IC", LIBRARY_PATH, SOURCE_PATH, "ic", SIGNATURES)
+if _PETSC is None:
+    NATIVE = native.NativeLibrary(NATIVE.name, None, _WHY_NOT)
+LIBRARY = NATIVE.library
 
 
 class FactorError(InstabilityError):

@@ -108,7 +108,7 @@ class BlockIC:
 
     def __init__(self):
         self.levels = int(levels())
-        self.factorisations = self.shifts = 0
+        self.shifts = 0
         self._state = None
 
     def setUp(self, pc):
@@ -125,7 +125,6 @@ class BlockIC:
             self._factor(values.value)
         finally:
             _PETSC.MatSeqAIJRestoreArrayRead(block.handle, ctypes.byref(values))
-        self.factorisations += 1
 
     def _take_pattern(self, block):
         """What a pattern of the block fixes: L's pattern, the numeric phase's pairs, L^T."""
@@ -143,17 +142,15 @@ class BlockIC:
         the diagonals (dpos); returns L's entry count."""
         n = self.n
         self.lptr, self.dpos = np.zeros(n + 1, np.intc), np.zeros(n, np.intc)
-        room = len(col) * (1 + self.levels)
-        while True:
+
+        def attempt(room):
             self.lcol, self.amap = np.zeros(room, np.intc), np.zeros(room, np.intc)
             count = LIBRARY.ic_pattern(n, _address(ptr), _address(col), self.levels, room,
                                        _address(self.lptr), _address(self.lcol),
                                        _address(self.amap), _address(self.dpos),
                                        _address(self.where))
-            if count != -(n + 1):
-                break
-            self.where.fill(-1)
-            room *= 2
+            return None if count == -(n + 1) else count
+        count = self._in_room(len(col) * (1 + self.levels), attempt)
         if count < 0:
             raise ValueError(f"block IC: row {-count - 1} of the diagonal block has no "
                              "diagonal entry")
@@ -162,16 +159,22 @@ class BlockIC:
     def _list_pairs(self, count):
         """The numeric phase's index pairs of each L entry (pstart, pat, pf)."""
         self.pstart = np.zeros(count + 1, np.intc)
-        room = 4 * count
-        while True:
+
+        def attempt(room):
             self.pat, self.pf = np.zeros(room, np.intc), np.zeros(room, np.intc)
             pairs = LIBRARY.ic_pairs(self.n, _address(self.lptr), _address(self.lcol), room,
                                      _address(self.pstart), _address(self.pat),
                                      _address(self.pf), _address(self.where))
-            if pairs >= 0:
-                return
+            return None if pairs < 0 else pairs
+        self._in_room(4 * count, attempt)
+
+    def _in_room(self, room, attempt):
+        """attempt(room) with room doubled until its arrays hold the result (not None);
+        a loop cut short leaves ``where`` mid-row, so it is reset before the next."""
+        while (result := attempt(room)) is None:
             self.where.fill(-1)
             room *= 2
+        return result
 
     def _take_transpose(self, count):
         """L^T's CSR (uptr, ucol) and the L entry of each of its entries (perm)."""

@@ -37,6 +37,11 @@ class NativeLibrary:
         return self.library is not None
 
 
+def address(array, offset=0):
+    """The address of a numpy array's entry ``offset``, for a ctypes call."""
+    return array.ctypes.data + array.itemsize * offset
+
+
 def built_from(library, prefix):
     """The SHA-256 of the C source the library was compiled from ('' if it does not say:
     not one of pdflow's libraries)."""

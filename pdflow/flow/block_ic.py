@@ -20,6 +20,7 @@ from petsc4py import PETSc
 
 from pdflow import native
 from pdflow.errors import InstabilityError
+from pdflow.native import address as _address
 
 from . import python_pc
 from .solver_options import DEFAULTS, PREFIX, option
@@ -96,10 +97,6 @@ def install(pc):
     blocks = BlockIC()
     python_pc.install(pc, blocks, PREFIX + "ic_")
     return blocks
-
-
-def _address(array):
-    return array.ctypes.data
 
 
 class BlockIC:

@@ -23,6 +23,8 @@ cycle.
 import numpy as np
 from petsc4py import PETSc
 
+from pdflow.native import address as _address
+
 from . import python_pc
 from .operator import LIBRARY, RingExchange, ghosted_layout
 from .solver_options import DEFAULTS, PREFIX, option
@@ -50,10 +52,6 @@ def fusable(multigrid, fine):
 def damping():
     """The Richardson scale of the level smoothers (omega of x += omega D^-1 r)."""
     return float(option("mg_levels_ksp_richardson_scale", "1.0"))
-
-
-def _address(array, offset=0):
-    return array.ctypes.data + array.itemsize * offset
 
 
 class _Patch:

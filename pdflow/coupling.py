@@ -161,10 +161,21 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
         if not self._solving:
             return
         with self.stages("Flow solve"):
-            f += self.flow.fe_force_density_of(self._known_pressure())
+            known = self.flow.fe_force_density_of(self._known_pressure())
+            f += known
+            if self.power is not None:
+                np.copyto(self._step_pressure_force, known)
             self._solve_pressure(f)
             share = self.flow.fe_force_density()
             f += np.multiply(share, self.WEIGHT, out=share)
+            if self.power is not None:
+                self._step_pressure_force += share
+                self._pressure_force = self._step_pressure_force
+
+    def track_power(self):
+        """The step's pressure force is p_bar's, summed apart for the pressure's work."""
+        super().track_power()
+        self._step_pressure_force = np.zeros_like(self.v_half)
 
     def _known_pressure(self):
         """(2 p^n + p^{n-1}) / 4, p_bar less its p^{n+1} share (the solver holds p^{n-1})."""

@@ -45,7 +45,7 @@ def test_the_column_at_steps_beyond_the_staggered_bound_follows_the_exact_soluti
     assert abs(final["volume_residual"]) < 1e-12 * abs(final["volume_skeleton"])
 
 
-KGD_3MS = ["grid.dx=0.01", "time.t_end=3e-3", "output.times=[]"]
+KGD_3MS = ["grid.dx=0.01", "time.t_end=3e-3", "output.times=[]", "output.energy=true"]
 
 
 @pytest.fixture(scope="module")
@@ -104,12 +104,40 @@ def test_the_implicit_coupling_holds_the_fluid_whatever_the_fluid_stiffness(kgd_
 
 
 @pytest.mark.slow
+def test_the_energy_of_the_implicit_coupling_closes_as_its_step_falls(kgd_implicit, pdflow,
+                                                                       tmp_path):
+    """kgd at 1 cm, 3 ms: the fluid's rows close to the solver's tolerance with the system's
+    K p^{n+1} counted as the fluid's work on the skeleton (not as stored energy); the work
+    the fluid does on the solid differs from the pressure's work on it by the pairing of
+    Newmark's average with Crank-Nicolson's (a sum of (p^{k+2} - p^{k+1} - p^k + p^{k-1}) / 8
+    against each increment, large where a column breaks): -2.89 % of the injection work at
+    the scene's step, -1.54 % at half of it (measured; the staggered step pairs them exactly,
+    -0.22 % at its own step a third of this one)."""
+    energy = kgd_implicit(2.2e9)[1]["results"]["energy"]
+    assert energy["measure"] == "coupled"
+    c = energy["coupled"]
+    assert abs(c["fluid_residual_over_work"]) < 1e-9
+    assert c["final"]["injection_work"] == pytest.approx(6.935, rel=2e-3)
+    assert c["coupling_mismatch_over_work"] == pytest.approx(-0.0289, abs=0.001)
+    assert c["residual_over_work"] == pytest.approx(-0.0213, abs=0.001)
+    half = tmp_path / "half"
+    dt = kgd_implicit(2.2e9)[1]["dt"]
+    result = pdflow(["run", "kgd", "-o", half, *sets(*KGD_3MS, f"time.dt={dt / 2}"),
+                     *IMPLICIT])
+    assert result.returncode == 0, result.stderr
+    finer = read_summary(half)["results"]["energy"]["coupled"]
+    assert abs(finer["fluid_residual_over_work"]) < 1e-9
+    assert finer["coupling_mismatch_over_work"] == pytest.approx(-0.0154, abs=0.001)
+    assert abs(finer["residual_over_work"]) < abs(c["residual_over_work"]) * 0.6
+
+
+@pytest.mark.slow
 @pytest.mark.mpi
 def test_the_implicit_coupling_gives_the_same_crack_on_1_2_and_3_ranks(pdflow, tmp_path):
-    """kgd at 1 cm to 1 ms: the same broken bonds step by step, inlet pressure and volumes to
-    the solver's tolerance (block Jacobi's blocks follow the ranks)."""
+    """kgd at 1 cm to 1 ms: the same broken bonds step by step, inlet pressure, volumes and
+    the energy's coupling terms to the solver's tolerance (block Jacobi's blocks follow the ranks)."""
     args = ["run", "kgd", *sets("grid.dx=0.01", "time.t_end=1e-3", "output.times=[]",
-                                "output.history_every=5"), *IMPLICIT]
+                                "output.history_every=5", "output.energy=true"), *IMPLICIT]
     histories = {}
     for ranks in (1, 2, 3):
         out = tmp_path / f"n{ranks}"
@@ -121,7 +149,8 @@ def test_the_implicit_coupling_gives_the_same_crack_on_1_2_and_3_ranks(pdflow, t
     for ranks in (2, 3):
         h = histories[ranks]
         assert np.array_equal(h["crack_length"], reference["crack_length"]), ranks
-        for column in ("p_inlet", "volume_crack", "crack_mouth_opening"):
+        for column in ("p_inlet", "volume_crack", "crack_mouth_opening", "pressure_work",
+                       "coupling_work"):
             scale = np.abs(reference[column]).max()
             assert np.abs(h[column] - reference[column]).max() <= 1e-7 * scale, (ranks, column)
 
@@ -132,14 +161,24 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     """kgd-transition (a tough rock, its crack opening by jumps faster than the fluid follows,
     under a floor at -0.1 MPa) at 1 cm to 3 ms: the floor's raise also opens the solid by
     K of it in the step, and the vapour takes S 1 + K^T 1 of it, so the ledger closes at every
-    sample, with the scene's fluid and a ten times stiffer one. The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
+    sample, with the scene's fluid and a ten times stiffer one. The raise is a source in the
+    fluid's rows, whose work closes them: 25.3 % of the work, 14.0 % of it through Darcy's
+    rows (a node raised after the solve, its neighbours' fluxes not), the rest the vapour's
+    volume at the Crank-Nicolson pressure, which across a column's break averages the
+    pressure before it with the floor (measured). The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
     ms there) in a third of its 2749 steps."""
     out = tmp_path / "out"
     result = pdflow(["run", "kgd-transition", "-o", out, *IMPLICIT,
-                     *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]")])
+                     *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]",
+                           "output.energy=true")])
     assert result.returncode == 0, result.stderr
     history = read_history(out)
     assert history["volume_cavitated"].max() > 1e-8                  # the floor acted
+    # the floor's raise is a source in the fluid's rows: with its work they close
+    energy = read_summary(out)["results"]["energy"]["coupled"]
+    assert abs(energy["fluid_residual_over_work"]) < 1e-9
+    assert energy["floor_over_work"] == pytest.approx(0.2531, abs=0.002)
+    assert energy["floor_mobility_over_work"] == pytest.approx(0.1398, abs=0.002)
     injected = np.maximum(history["volume_injected"], 1e-12)
     assert np.abs(history["volume_residual"] / injected).max() < 1e-10
     t, length = history["time"], history["crack_length"]
@@ -159,7 +198,6 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (["output.energy=true"], "flow.coupling_step = implicit has no energy account yet"),
     (["fracture.volume_coupling=paper"], "flow.coupling_step = implicit needs "
                                          "fracture.volume_coupling = conserved"),
 ])

@@ -92,6 +92,10 @@ class ImplicitCouplingStep(ThetaStep):
         self.K.mult(p_minus_g, self._k_work)
         rhs.axpy(-self._scale, self._k_work)
 
+    def system_coupling(self, p, out):
+        self.K.mult(p, out)
+        return True
+
     def _solved(self, p):
         """K p^{n+1}, the skeleton's volume change the pressure makes, into the ledger (of
         the final pressure, the floor's raise included: the solid moves by C Q of it)."""

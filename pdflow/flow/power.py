@@ -20,7 +20,23 @@ terms) gives, per unit thickness and summed over the steps,
 
 so that injection_work = fluid_stored_energy + coupling_work + viscous_dissipation +
 domain_change_work up to the solver's tolerance, on the free rows; prescribed (drained)
-rows at zero excess pressure do no work. A cavitation floor changes p after the solve, which this balance does not see.
+rows at zero excess pressure do no work. A cavitation floor raises p after the solve: the
+raise Delta makes the flow rows hold with a source A Delta (the vapour's volume, which the
+ledger books lumped), whose work at p_theta is
+
+    floor_work           p_theta . A Delta         the vapour's work on the fluid (its volume
+                                                   formed at the floor's pressure)
+
+and sits beside injection_work. Of it
+
+    floor_mobility_work  theta dt p_theta . H Delta  what a raise made after the solve moves
+                                                   through Darcy's rows (the splitting's: the
+                                                   rest, p_theta . (A - theta dt H) Delta, is
+                                                   the vapour's volume at p_theta)
+
+Under the implicit coupling the system also holds K p^{n+1}
+(the skeleton's volume change the step's own pressure makes): it belongs to coupling_work,
+not to the stored energy.
 S dp is taken as A dp / scale - theta dt H dp (A = S + theta dt H, as the solver holds it),
 so flow that has released S (``FrozenThetaStep``) is accounted for too. Each rank keeps its
 own partial sums (``local``).
@@ -29,7 +45,7 @@ own partial sums (``local``).
 import numpy as np
 
 TERMS = ("injection_work", "fluid_stored_energy", "coupling_work", "viscous_dissipation",
-         "domain_change_work")
+         "domain_change_work", "floor_work", "floor_mobility_work")
 
 
 class FlowPower:
@@ -39,10 +55,10 @@ class FlowPower:
         self.local = np.zeros(len(TERMS))
         self.p_theta, self.dp, self.product = (template.duplicate() for _ in range(3))
 
-    def record(self, step, p_new, p_old, q, divergence, jumps):
+    def record(self, step, p_new, p_old, q, divergence, jumps, solved=None):
         """One step of ``step`` (a ThetaStep) from p_old to p_new with its sources q (or
-        None), its coupling row's Q^T du (or None) and content jumps (stored, skeleton) (or
-        None)."""
+        None), its coupling row's Q^T du (or None), content jumps (stored, skeleton) (or
+        None) and, under a floor, the pressure as solved before the floor raised it."""
         dt, theta = step.dt, step.theta
         p_new.copy(self.dp)
         self.dp.axpy(-1.0, p_old)
@@ -57,9 +73,21 @@ class FlowPower:
         step.mobility_product(self.p_theta, self.product)
         viscous = dt * self.dot(pt, self.product)
         coupling = 0.0 if divergence is None else self.dot(pt, divergence)
+        if step.system_coupling(self.dp, self.product):
+            stored -= self.dot(pt, self.product)
+            step.system_coupling(p_new, self.product)
+            coupling += self.dot(pt, self.product)
         jump = 0.0 if jumps is None else self.dot(pt, jumps[0]) + self.dot(pt, jumps[1])
         injection = 0.0 if q is None else dt * self.dot(pt, q)
-        self.local += (injection, stored, coupling, viscous, jump)
+        floor = floor_mobility = 0.0
+        if solved is not None:
+            p_new.copy(self.dp)                                # dp is spent: the raise
+            self.dp.axpy(-1.0, solved)
+            step.operator().mult(self.dp, self.product)
+            floor = self.dot(pt, self.product) / step.system_scale()
+            step.mobility_product(self.dp, self.product)
+            floor_mobility = theta * dt * self.dot(pt, self.product)
+        self.local += (injection, stored, coupling, viscous, jump, floor, floor_mobility)
 
     def dot(self, values, vec):
         """This rank's share of p_theta . vec (owned rows)."""

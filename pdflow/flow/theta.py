@@ -45,7 +45,7 @@ from petsc4py import PETSc
 
 from pdflow import parallel
 from pdflow.errors import InstabilityError
-from pdflow.flow import block_ic, vcycle
+from pdflow.flow import block_ic, cavitation, vcycle
 from pdflow.flow.lag import PreconditionerLag
 from pdflow.flow.multigrid import FlowMultigrid
 from pdflow.flow.operator import LIBRARY, ElementBlocks, StencilOperator
@@ -137,7 +137,7 @@ class ThetaStep:
         self._jump_pending = False
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
-        self.power = self._divergence = None
+        self.power = self._divergence = self._solved_pressure = None
         # (the rows, not a bound method: a reference cycle would outlive PETSc at exit)
         self.closure = BalanceClosure(self._local_rows)
 
@@ -165,6 +165,7 @@ class ThetaStep:
         """Account the step's energies from now on (``FlowPower``, output.energy)."""
         self.power = FlowPower(self._rhs)
         self._divergence = self._rhs.duplicate()
+        self._solved_pressure = self._rhs.duplicate() if self.floor is not None else None
 
     def system_scale(self):
         """The factor the system matrix A = S + theta dt H is held multiplied by."""
@@ -336,17 +337,25 @@ class ThetaStep:
         self.lag.solved(renew, self.iterations)
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
         if self.floor is not None:
+            if self._solved_pressure is not None:
+                p.copy(self._solved_pressure)
             self._cavitate(p)
         self._solved(p)
         if self.power is not None:
             self.power.record(self, p, self.p_previous, q,
-                              self._divergence if coupled else None, jumps)
+                              self._divergence if coupled else None, jumps,
+                              self._solved_pressure)
         self.ledger.record_pressure(dt, p, self.p_previous, self._work)
         return self.iterations
 
     def _lift(self, p_minus_g, rhs):
         """Take from rhs what the system matrix holds beyond S + theta dt H, applied to
         p^n - g (nothing here; ``ImplicitCouplingStep``)."""
+
+    def system_coupling(self, p, out):
+        """out = the skeleton's volume change the system matrix holds for a pressure p, if
+        it holds one (False here; ``ImplicitCouplingStep``: K p)."""
+        return False
 
     def _solved(self, p):
         """Book what the step's final pressure moves beyond S and H before the ledger reads
@@ -357,22 +366,11 @@ class ThetaStep:
         return self.ledger.row_sums.getArray(readonly=True)
 
     def _cavitate(self, p):
-        """The floor as vapour, node by node (a splitting of the lag's complementarity): where
-        the solve took the pressure below the floor it is raised to it, and the volume that
-        takes, (S 1) (p_floor - p), forms vapour; where vapour is left and the pressure rose
-        above the floor, the liquid fills the vapour first and the pressure returns towards
-        the floor by what it filled. So a lag is an empty crack, filled with liquid only as
-        its vapour goes, and the fluid content less the vapour is what the flux brought."""
-        storage = self._floor_storage()
+        """The floor as vapour after the solve (``cavitation.project``): a lag is an empty
+        crack, filled with liquid only as its vapour goes."""
         with p as values:
-            raised = np.maximum(self.floor - values, 0.0)
-            values += raised
-            formed = storage * raised
-            condensed = np.minimum(self.vapour, storage * np.maximum(values - self.floor, 0.0))
-            values -= np.divide(condensed, storage, out=np.zeros_like(condensed),
-                                where=condensed > 0.0)
-            self.vapour += formed - condensed
-            self.ledger.record_cavitation(formed - condensed)
+            change = cavitation.project(values, self.floor, self.vapour, self._floor_storage())
+        self.ledger.record_cavitation(change)
 
     def _check_convergence(self):
         reason = self.ksp.getConvergedReason()
@@ -438,7 +436,7 @@ class ThetaStep:
         if self.multigrid is not None:
             self.multigrid.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous, self.content_stored,
-                  self.content_skeleton, self._divergence):
+                  self.content_skeleton, self._divergence, self._solved_pressure):
             if v is not None:
                 v.destroy()
         if self.power is not None:

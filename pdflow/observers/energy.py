@@ -132,7 +132,7 @@ class Energy(Observer):
         """The terms at the end [J/m] and the three balances: the fluid's (sources' work =
         stored + coupling + viscous), the coupling's (the fluid's work on the skeleton
         against the pressure's work on the solid: the staggering's), and the whole run's
-        (sources' and loads' work = mechanical energy + damping + viscous + stored +
+        (sources', loads' and the floor's work = mechanical energy + damping + viscous + stored +
         G_c x new crack + the domain changes' filling); the solid's own residual is what
         breaking bonds took."""
         final = {name: float(history.column(name)[-1])
@@ -143,7 +143,7 @@ class Energy(Observer):
             lengths = history.column("crack_length")
             advance = float(lengths[-1] - lengths[0])
         final["fracture_energy"] = 0.0 if advance is None else self.G_c * advance
-        work = final["injection_work"] + final["load_work"]
+        work = final["injection_work"] + final["load_work"] + final["floor_work"]
         taken = final["mechanical_energy_change"] + final["damping_dissipation"] + \
             final["viscous_dissipation"] + final["fluid_stored_energy"] + \
             final["fracture_energy"] + final["domain_change_work"]
@@ -153,12 +153,15 @@ class Energy(Observer):
         def share(value):
             return value / work if work else None
         return {"final": final, "residual": work - taken, "residual_over_work": share(work - taken),
-                "fluid_residual_over_work": share(final["injection_work"] -
+                "fluid_residual_over_work": share(final["injection_work"] +
+                                                  final["floor_work"] -
                                                   final["fluid_stored_energy"] -
                                                   final["coupling_work"] -
                                                   final["viscous_dissipation"] -
                                                   final["domain_change_work"]),
                 "domain_change_over_work": share(final["domain_change_work"]),
+                "floor_over_work": share(final["floor_work"]),
+                "floor_mobility_over_work": share(final["floor_mobility_work"]),
                 "coupling_mismatch_over_work": share(final["coupling_work"] -
                                                      final["pressure_work"]),
                 "breaking_energy": breaking, "crack_advance": advance,

@@ -199,9 +199,6 @@ def check_coupling_step(scene):
                          "conserved: under paper (Eq. 2.2.3) the flow row drops the coupling the "
                          "momentum row keeps in a crack, so Q^T M^-1 Q would not be symmetric "
                          "and the opening it predicts would not be paid by fluid")
-    if scene["output"]["energy"]:
-        raise SceneError("flow.coupling_step = implicit has no energy account yet: set "
-                         "output.energy = false or flow.coupling_step = staggered")
 
 
 def check_storage(flow):

@@ -134,7 +134,8 @@ def test_a_fracture_element_stores_its_film_over_the_rocks_storage():
     assert domains.stiffest_mix(0.0, 1e-12, 1 / 2.2e9, "paper") == (1.0, 1 / 2.2e9)
 
 
-def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
+@pytest.mark.parametrize("cavitation_solve", ["split", "complementarity"])
+def test_a_lag_holds_vapour_until_the_liquid_has_filled_it(cavitation_solve):
     """Under a floor an opening that no liquid reaches is vapour at the floor; liquid that
     arrives fills the vapour first: a node keeps the floor's pressure while it holds vapour,
     the vapour is the opening less what the liquid brought and its compression (by
@@ -146,7 +147,8 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
     flow = FlowMatrices(da_p, da_u, DX, 1e-10, 1e-3, 0.0)      # permeable: one pressure
     band = flow.element_grid()[1] == 3
     flow.update(band, biot=1.0)
-    solver = ThetaStep(flow, dt, 1.0, floor=floor, content_form=True)
+    solver = ThetaStep(flow, dt, 1.0, floor=floor, content_form=True,
+                       cavitation_solve=cavitation_solve)
     p, q = da_p.createGlobalVec(), da_p.createGlobalVec()
     u0, u1 = da_u.createGlobalVec(), da_u.createGlobalVec()
     _, j = owned_nodes(da_u)
@@ -156,7 +158,15 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
     vapour = solver.vapour.sum()
     content, _ = content_of(flow, p, u1)
     print(f"opening {opening:.4e}, vapour {vapour:.4e}, stored {content:.4e}")
-    assert np.all(p.getArray() == floor)
+    pressure = p.getArray()
+    assert np.all(pressure[solver.vapour > 0.0] == floor)
+    if cavitation_solve == "split":
+        assert np.all(pressure == floor)            # each node raised on its own
+    else:
+        # the nodes without vapour drain into those with it, by a gradient of 1e-8 of the
+        # floor in this permeable box
+        assert (solver.vapour > 0.0).sum() < pressure.size
+        assert np.all(pressure >= floor) and pressure.max() - floor < 1e-7 * abs(floor)
     assert vapour == pytest.approx(opening + content, rel=1e-9)      # content < 0: suction
     rate = vapour / (20 * dt)                          # fills the vapour in 20 steps
     add_point_source(q, da_p, DX, (0.0, 0.0), (0.045, 0.035), rate, "nearest")
@@ -178,3 +188,61 @@ def test_a_lag_holds_vapour_until_the_liquid_has_filled_it():
     print(f"after 30 steps: vapour {left:.3e}, p {p.getArray().min():.6g} Pa")
     assert left == 0.0 and p.getArray().min() > floor
     assert abs(solver.ledger.local[4]) < 1e-12 * vapour      # no vapour left in the ledger
+
+
+def partly_opened_tight_box(cavitation_solve):
+    """A tight box (a step's flux reaches a node's neighbours, not the box) whose band of
+    elements turns alpha = 1 and opens by w over half its length under a floor: the
+    solver's step with the system it solved, (A, b - s V^n, s), and its answer."""
+    w, dt, floor = 1e-6, 1e-3, -1e5
+    da_p, da_u = problems.create_dmdas(NX, NY)
+    flow = FlowMatrices(da_p, da_u, DX, 1e-10, 1e-11, 0.0)
+    flow.update(flow.element_grid()[1] == 3, biot=1.0)
+    solver = ThetaStep(flow, dt, 1.0, floor=floor, content_form=True,
+                       cavitation_solve=cavitation_solve)
+    p = da_p.createGlobalVec()
+    u0, u1 = da_u.createGlobalVec(), da_u.createGlobalVec()
+    i, j = owned_nodes(da_u)
+    problems.set_nodal(da_u, u1, np.stack([0.0 * j, np.where((j >= 4) & (i <= 4), w, 0.0)],
+                                          -1))
+    seen = {}
+    solve = solver._solve_plain
+
+    def spy(rhs, p):
+        seen["b"] = rhs.getArray().copy()
+        solve(rhs, p)
+    solver._solve_plain = spy                         # the first solve sees the step's b
+    solver.step(p, None, u1, u0)
+    return solver, dense(solver.A), seen["b"], solver.system_scale(), p.getArray().copy()
+
+
+def test_the_floor_solved_in_the_step_meets_its_complementarity():
+    """The step's answer under ``complementarity`` solves p >= p_floor, V >= 0,
+    V (p - p_floor) = 0 with A p - b = s V (no vapour before), against a dense projected
+    Gauss-Seidel solution of the same system, to the solver's tolerance: the nodes at the
+    floor and their vapour, and the free rows' Darcy fluxes with the floor's nodes as they
+    end. The split's answer misses it: its raised nodes' neighbours keep the fluxes of the
+    pressure the solve left below the floor."""
+    solver, A, b, scale, p = partly_opened_tight_box("complementarity")
+    floor = solver.floor
+    reference = np.zeros_like(b)
+    for sweep in range(20000):                        # projected Gauss-Seidel
+        before = reference.copy()
+        for k in range(b.size):
+            rest = b[k] - A[k] @ reference + A[k, k] * reference[k]
+            reference[k] = max(floor, rest / A[k, k])
+        if np.abs(reference - before).max() < 1e-14 * np.abs(reference).max():
+            break
+    assert sweep < 19999
+    vapour = (A @ reference - b) / scale
+    assert np.all(vapour > -1e-12 * np.abs(vapour).max())
+    at_floor = reference == floor
+    print(f"{at_floor.sum()} of {b.size} nodes at the floor, vapour {vapour.sum():.4e} m^2")
+    assert 0 < at_floor.sum() < b.size
+    span = np.abs(reference).max()
+    np.testing.assert_allclose(p, reference, rtol=0, atol=1e-8 * span)
+    np.testing.assert_allclose(solver.vapour, np.where(at_floor, vapour, 0.0), rtol=0,
+                               atol=1e-8 * np.abs(vapour).max())
+    assert solver.complementarity.statistics()["floor_sets"] >= 1
+    split, _, _, _, p_split = partly_opened_tight_box("split")
+    assert np.abs(p_split - reference).max() > 1e-3 * span

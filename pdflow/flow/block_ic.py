@@ -113,9 +113,9 @@ class BlockIC:
         block = matrix.getDiagonalBlock() if matrix.getComm().getSize() > 1 else matrix
         state = ctypes.c_int64()
         _PETSC.MatGetNonzeroState(block.handle, ctypes.byref(state))
-        if state.value != self._state:
+        if (block.handle, state.value) != self._state:    # (a new matrix may count alike)
             self._take_pattern(block)
-            self._state = state.value
+            self._state = (block.handle, state.value)
         values = _p()
         _PETSC.MatSeqAIJGetArrayRead(block.handle, ctypes.byref(values))
         try:

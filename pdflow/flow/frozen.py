@@ -14,8 +14,9 @@ class FrozenThetaStep(ThetaStep):
     A rebuild is then impossible, and refused."""
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None):
-        self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor)
+                 floor=None, cavitation_solve="split"):
+        self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
+                      cavitation_solve)
         self._assemble_system()
         self.ledger.read(matrices.S, matrices.H)
         self.matrices.release_storage()      # before the read-outs: at most two AIJ matrices

@@ -26,7 +26,7 @@ class ImplicitCouplingStep(ThetaStep):
     changes into A as in ``ThetaStep``."""
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None, content_form=False, factor=None):
+                 floor=None, content_form=False, factor=None, cavitation_solve="split"):
         if matrices.Qt is None:
             raise ValueError("the implicit coupling needs the assembled coupling "
                              "(FlowMatrices(assembled_coupling=True))")
@@ -35,7 +35,7 @@ class ImplicitCouplingStep(ThetaStep):
         self._k_stale = False
         self._k_row_sums = self._k_row_sums_revision = None
         super().__init__(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
-                         content_form)
+                         content_form, cavitation_solve)
 
     def _prepare(self, *args):
         super()._prepare(*args)

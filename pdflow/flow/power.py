@@ -55,10 +55,11 @@ class FlowPower:
         self.local = np.zeros(len(TERMS))
         self.p_theta, self.dp, self.product = (template.duplicate() for _ in range(3))
 
-    def record(self, step, p_new, p_old, q, divergence, jumps, solved=None):
+    def record(self, step, p_new, p_old, q, divergence, jumps, floor=None):
         """One step of ``step`` (a ThetaStep) from p_old to p_new with its sources q (or
         None), its coupling row's Q^T du (or None), content jumps (stored, skeleton) (or
-        None) and, under a floor, the pressure as solved before the floor raised it."""
+        None) and, under a floor, (the vapour's source, None) where the step solved it, or
+        (None, the pressure as solved before the floor raised it)."""
         dt, theta = step.dt, step.theta
         p_new.copy(self.dp)
         self.dp.axpy(-1.0, p_old)
@@ -79,15 +80,17 @@ class FlowPower:
             coupling += self.dot(pt, self.product)
         jump = 0.0 if jumps is None else self.dot(pt, jumps[0]) + self.dot(pt, jumps[1])
         injection = 0.0 if q is None else dt * self.dot(pt, q)
-        floor = floor_mobility = 0.0
-        if solved is not None:
+        floor_work = floor_mobility = 0.0
+        if floor is not None and floor[0] is not None:
+            floor_work = self.dot(pt, floor[0])
+        elif floor is not None:
             p_new.copy(self.dp)                                # dp is spent: the raise
-            self.dp.axpy(-1.0, solved)
+            self.dp.axpy(-1.0, floor[1])
             step.operator().mult(self.dp, self.product)
-            floor = self.dot(pt, self.product) / step.system_scale()
+            floor_work = self.dot(pt, self.product) / step.system_scale()
             step.mobility_product(self.dp, self.product)
             floor_mobility = theta * dt * self.dot(pt, self.product)
-        self.local += (injection, stored, coupling, viscous, jump, floor, floor_mobility)
+        self.local += (injection, stored, coupling, viscous, jump, floor_work, floor_mobility)
 
     def dot(self, values, vec):
         """This rank's share of p_theta . vec (owned rows)."""

@@ -74,19 +74,21 @@ class FlowProblem:
         drained = flow_scene["drained_pressure"] - self.initial_pressure
         floor = flow_scene["min_pressure"] - self.initial_pressure
         floor = floor if np.isfinite(floor) else None
+        cavitation_solve = flow_scene["cavitation"]
         if implicit_factor is not None:
             self.solver = ImplicitCouplingStep(
                 self.matrices, dt, properties.theta, dirichlet_rows=rows,
                 dirichlet_values=drained, floor=floor, content_form=content_form,
-                factor=implicit_factor)
+                factor=implicit_factor, cavitation_solve=cavitation_solve)
         elif fractured:
             self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                     dirichlet_values=drained, floor=floor,
-                                    content_form=content_form)
+                                    content_form=content_form,
+                                    cavitation_solve=cavitation_solve)
         else:
             self.solver = FrozenThetaStep(self.matrices, dt, properties.theta,
                                           dirichlet_rows=rows, dirichlet_values=drained,
-                                          floor=floor)
+                                          floor=floor, cavitation_solve=cavitation_solve)
         self.p = self.da.createGlobalVec()
         self.p.set(0.0)
         self.p.setValues(rows, np.full(rows.size, drained))

@@ -82,8 +82,9 @@ class ThetaStep:
     """
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None, content_form=False):
-        self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor)
+                 floor=None, content_form=False, cavitation_solve="split"):
+        self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
+                      cavitation_solve)
         if content_form:
             self.content_stored = matrices.S.createVecLeft()
             self.content_skeleton = matrices.S.createVecLeft()
@@ -92,10 +93,14 @@ class ThetaStep:
         self._read_stencil()
         self.ksp = self._create_ksp()
 
-    def _prepare(self, matrices, dt, theta, dirichlet_rows, dirichlet_values, floor):
+    def _prepare(self, matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
+                 cavitation_solve="split"):
         """Work vectors, the prescribed rows, and the operators the options ask for."""
         self.matrices, self.theta = matrices, float(theta)
         self.floor = floor
+        # the floor solved in the step (cavitation.Complementarity) or projected after it
+        self.complementarity = cavitation.Complementarity(self, BalanceClosure) \
+            if floor is not None and cavitation_solve == "complementarity" else None
         # vapour volume of each owned node under a floor [m^2]
         self.vapour = None if floor is None else np.zeros(matrices.S.getLocalSize()[0])
         self.dt = float(dt)
@@ -330,23 +335,40 @@ class ThetaStep:
             work.copy(self._divergence)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
+        floor = None
+        if self.complementarity is not None:
+            change = self.complementarity.solve(p, rhs, self._solve_plain)
+            self.ledger.record_cavitation(change)
+            if self.power is not None:
+                with self._solved_pressure as values:
+                    values[:] = change
+                floor = (self._solved_pressure, None)       # the vapour's source
+        else:
+            self._solve_plain(rhs, p)
+            if self.floor is not None:
+                if self._solved_pressure is not None:
+                    p.copy(self._solved_pressure)
+                    floor = (None, self._solved_pressure)   # the solve's, before the raise
+                self._cavitate(p)
+        self._solved(p)
+        if self.power is not None:
+            self.power.record(self, p, self.p_previous, q,
+                              self._divergence if coupled else None, jumps, floor)
+        self.ledger.record_pressure(dt, p, self.p_previous, self._work)
+        return self.iterations
+
+    def _solve_plain(self, rhs, p):
+        """The step's system solved for p (its first guess on entry), the balance closed."""
         renew = self.lag.renew(self.iterations)
         self.ksp.getPC().setReusePreconditioner(not renew)
         self.ksp.solve(rhs, p)
         self._check_convergence()
         self.lag.solved(renew, self.iterations)
         self.closure.close(p, rhs, self.operator(), (self.matrices.revision, self.dt))
-        if self.floor is not None:
-            if self._solved_pressure is not None:
-                p.copy(self._solved_pressure)
-            self._cavitate(p)
-        self._solved(p)
-        if self.power is not None:
-            self.power.record(self, p, self.p_previous, q,
-                              self._divergence if coupled else None, jumps,
-                              self._solved_pressure)
-        self.ledger.record_pressure(dt, p, self.p_previous, self._work)
-        return self.iterations
+
+    def local_prescribed_rows(self):
+        """The prescribed rows as positions in this rank's part of a Vec."""
+        return self._local_rows
 
     def _lift(self, p_minus_g, rhs):
         """Take from rhs what the system matrix holds beyond S + theta dt H, applied to
@@ -393,38 +415,10 @@ class ThetaStep:
             return "mg"
         return "bjacobi" if self.block_ic is not None else self.ksp.getPC().getType()
 
-    def statistics(self):
-        """The solver and its iteration counts so far, for a run's summary (collective-free:
-        every rank holds the same counts)."""
-        pc = self.ksp.getPC()
-        sub = None
-        if self.pc_name() == "bjacobi":
-            # as the blocks read it from the options database (petsc4py 3.18 has no
-            # PCBJacobiGetSubKSP)
-            options = PETSc.Options(f"{PREFIX}sub_")
-            sub = options.getString("pc_type", "ilu")
-            if sub in ("icc", "ilu"):
-                sub += f"({options.getInt('pc_factor_levels', 0)})"
-            if self.block_ic is not None:
-                sub += f", compiled, {self.block_ic.shifts} shifted"
-        elif self.vcycle is not None:
-            sub = (f"{len(self.multigrid.levels)} levels ({self.vcycle.levels()} fused), "
-                   + " > ".join(self.multigrid.sizes()))
-        elif pc.getType() == "mg" and self.multigrid is not None:
-            sub = f"{pc.getMGLevels()} levels, " + " > ".join(self.multigrid.sizes())
-        coupling = self.matrices.coupling
-        return {"ksp_type": self.ksp.getType(),
-                "pc_type": self.pc_name(), "sub_pc": sub,
-                "operator": "assembled" if self.stencil is None else "stencil",
-                "coupling": "assembled" if coupling is None else
-                            ("compiled" if coupling.library is not None else "numpy"),
-                "rtol": self.ksp.getTolerances()[0], "solves": self.solves,
-                "iterations_total": self.total_iterations,
-                "iterations_mean": self.total_iterations / max(self.solves, 1),
-                "iterations_max": self.max_iterations, **self.lag.statistics()}
-
     def destroy(self):
         self.ksp.destroy()
+        if self.complementarity is not None:
+            self.complementarity.destroy()
         for python_pc in (self.vcycle, self.block_ic):
             if python_pc is not None:
                 python_pc.release()

@@ -149,6 +149,8 @@ class BalanceClosure:
         if self.key != key:
             A.mult(self.ones, self.weights)                      # A 1_f
             self.total, self.key = self.weights.sum(), key       # 1_f^T A 1_f
+        if self.total == 0.0:
+            return                                  # no free row: nothing to close
         ones, weights, b, values = (v.getArray(readonly=True) for v in
                                     (self.ones, self.weights, rhs, p))
         local = np.array([np.dot(ones, b) - np.dot(weights, values)])

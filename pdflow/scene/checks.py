@@ -177,6 +177,10 @@ def check_flow(scene):
                              f"[0, {scene['domain']['height']:g}] m")
     check_storage(flow)
     check_coupling_step(scene)
+    if flow["cavitation"] == "complementarity" and not math.isfinite(flow["min_pressure"]):
+        raise SceneError("flow.cavitation = complementarity needs a floor: set "
+                         "flow.min_pressure (Pa, finite, below flow.initial_pressure and "
+                         "flow.drained_pressure)")
     for name in ("initial_pressure", "drained_pressure"):
         if not flow["min_pressure"] < flow[name]:
             raise SceneError(f"flow.min_pressure = {flow['min_pressure']:g} Pa must be below "

@@ -167,7 +167,7 @@ FLOW = Section({
                                 "alpha^2 / S); implicit: the pressure solved with the "
                                 "solid's increment of the same step, Newmark's average in "
                                 "the momentum row (dt bounded by the drained solid; needs "
-                                "coupling fe, no min_pressure, no output.energy)"),
+                                "coupling fe and fracture.volume_coupling conserved)"),
     "preconditioner": Choice(("bjacobi", "mg"), default=None,
                              doc="short form of solver.pc_type: bjacobi, block Jacobi / "
                                  "ICC(1), fastest on small grids and one rank; mg, pdflow's "
@@ -190,6 +190,12 @@ FLOW = Section({
                            doc="cavitation floor: where the flow step would take p below it, "
                                "p stays there and the vapour's volume enters the balance "
                                "(volume_cavitated); none by default (the paper's)"),
+    "cavitation": Choice(("split", "complementarity"), default="split",
+                         doc="how the floor is met: split, the pressure raised to it after the "
+                             "solve and the volume that takes made vapour; complementarity, "
+                             "p >= floor, vapour >= 0 and their product zero solved in the "
+                             "step (an active set: the vapour a source in the step's rows, "
+                             "its nodes' neighbours' fluxes with it)"),
     "sources": ListOf(Section({
         "at": Vector(2, coordinate),
         "rate": Number(unit="m^2/s", doc="volume rate per unit thickness, constant"),

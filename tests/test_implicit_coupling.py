@@ -109,8 +109,8 @@ def test_the_energy_of_the_implicit_coupling_closes_as_its_step_falls(kgd_implic
     """kgd at 1 cm, 3 ms: the fluid's rows close to the solver's tolerance with the system's
     K p^{n+1} counted as the fluid's work on the skeleton (not as stored energy); the work
     the fluid does on the solid differs from the pressure's work on it by the pairing of
-    Newmark's average with Crank-Nicolson's (a sum of (p^{k+2} - p^{k+1} - p^k + p^{k-1}) / 8
-    against each increment, large where a column breaks): -2.89 % of the injection work at
+    Newmark's average with Crank-Nicolson's (-1/4 of the sum of a step's change of pressure
+    times its change of increment, large where a column breaks): -2.89 % of the work at
     the scene's step, -1.54 % at half of it (measured; the staggered step pairs them exactly,
     -0.22 % at its own step a third of this one)."""
     energy = kgd_implicit(2.2e9)[1]["results"]["energy"]

@@ -123,6 +123,11 @@ class BlockIC:
         finally:
             _PETSC.MatSeqAIJRestoreArrayRead(block.handle, ctypes.byref(values))
 
+    def forget_pattern(self):
+        """Take the pattern again at the next set-up (the owner made its matrix anew: a
+        new matrix's handle and nonzero state may repeat a freed one's)."""
+        self._state = None
+
     def _take_pattern(self, block):
         """What a pattern of the block fixes: L's pattern, the numeric phase's pairs, L^T."""
         ptr, col = (np.asarray(a, dtype=np.intc) for a in block.getRowIJ())

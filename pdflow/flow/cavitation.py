@@ -129,16 +129,18 @@ class Complementarity:
 
     def _take_matrix(self):
         """The constrained system's matrix: the step's A copied into a matrix of its
-        pattern, made again when the step's A is a new matrix."""
+        pattern, made again when the step's A was made anew in another pattern."""
         step = self.step
-        if self.A is None or self._source != step.A.handle:
+        if self.A is None or self._source != step.pattern_revision:
             if self.A is not None:
                 self.A.destroy()
             self.A = step.A.duplicate(copy=True)
             self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
-            self._source = step.A.handle
+            self._source = step.pattern_revision
             if self.ksp is None:
                 self.ksp = self._create_ksp()
+            elif self.blocks is not None:
+                self.blocks.forget_pattern()
         else:
             step.A.copy(self.A, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
 

@@ -27,7 +27,8 @@ class FrozenThetaStep(ThetaStep):
             self.h_stencil.read(matrices.H)
             self.matrices.release_mobility()
         self.ksp = self._create_ksp()
-        if self.multigrid is not None and self.stencil is not None:
+        if self.multigrid is not None and self.stencil is not None \
+                and self.complementarity is None:          # (which solves with A)
             shell = self.stencil.as_matrix()
             self.ksp.setOperators(shell, shell)
             self.A.destroy()

@@ -87,6 +87,9 @@ class ImplicitCouplingStep(ThetaStep):
         A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
         self.A.destroy()
         self.A = A
+        self.pattern_revision += 1
+        if self.block_ic is not None:
+            self.block_ic.forget_pattern()
 
     def _lift(self, p_minus_g, rhs):
         self.K.mult(p_minus_g, self._k_work)

@@ -106,6 +106,7 @@ class ThetaStep:
         self.dt = float(dt)
         S = matrices.S
         self.A = S.duplicate(copy=False)
+        self.pattern_revision = 0            # up when A is made anew in another pattern
         # S and H share the Q1 pattern; keep it through zeroRowsColumns so that the next
         # rebuild is a copy of values.
         self.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)

@@ -84,3 +84,20 @@ def test_a_run_runs_again_from_its_scene_yaml(pdflow, tmp_path):
     assert list(a) == list(b) and len(a["time"]) > 3 and a["time"][-1] > 1.9e-5
     for column in a:
         assert (a[column] == b[column]).all(), column
+
+
+def test_a_field_added_with_the_earlier_behaviour_as_default_keeps_earlier_hashes():
+    """flow.cavitation came after runs and checkpoints of the saturated scenes were made:
+    at its default (split, what those runs did) the hash is that of the scene without the
+    field, so they are read again and continued; set otherwise, it is a new scene."""
+    import copy
+    import hashlib
+    scene = load_scene("kgd-transition")
+    assert scene["flow"]["cavitation"] == "split"
+    before = copy.deepcopy(scene)
+    del before["flow"]["cavitation"]
+    earlier = hashlib.sha256(complete_text(before).encode("utf-8")).hexdigest()
+    assert scene_hash(scene) == earlier
+    assert scene["flow"]["cavitation"] == "split"          # the scene itself untouched
+    other = load_scene("kgd-transition", ["flow.cavitation=complementarity"])
+    assert scene_hash(other) != earlier

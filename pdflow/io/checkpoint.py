@@ -41,10 +41,21 @@ FILE_NAME = "checkpoint.h5"
 FORMAT, VERSION = "pdflow-checkpoint", 1
 
 
+#: fields added after runs and checkpoints were made, whose default is what those runs did:
+#: hashed only when set to something else, so that the earlier hashes still match
+LATER_DEFAULTS = {("flow", "cavitation"): "split"}
+
+
 def scene_hash(scene):
-    """sha256 of the resolved scene as YAML, every field written: what a checkpoint must
-    belong to."""
-    return hashlib.sha256(complete_text(scene).encode("utf-8")).hexdigest()
+    """sha256 of the resolved scene as YAML, every field written (but LATER_DEFAULTS at
+    their defaults): what a checkpoint must belong to."""
+    trimmed = None
+    for (section, name), default in LATER_DEFAULTS.items():
+        if (scene.get(section) or {}).get(name) == default:
+            trimmed = trimmed or {key: dict(value) if isinstance(value, dict) else value
+                                  for key, value in scene.items()}
+            del trimmed[section][name]
+    return hashlib.sha256(complete_text(trimmed or scene).encode("utf-8")).hexdigest()
 
 
 def columns_per_node(mat):

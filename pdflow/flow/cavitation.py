@@ -10,6 +10,7 @@ from petsc4py import PETSc
 from pdflow import parallel
 from pdflow.errors import InstabilityError
 from pdflow.flow import block_ic, python_pc
+from pdflow.flow.volume import BalanceClosure
 
 
 def project(values, floor, vapour, storage):
@@ -52,9 +53,8 @@ class Complementarity:
     #: active sets tried in a step before the step is stopped with a diagnosis
     MAX_SETS = 50
 
-    def __init__(self, step, closure_type):
+    def __init__(self, step):
         self.step = step
-        self.closure_type = closure_type
         self.A = self.ksp = self.blocks = None
         self._source = None
         self.sets = self.solves = self.iterations = self.max_sets = 0
@@ -66,16 +66,16 @@ class Complementarity:
         free = np.ones(step.vapour.size, dtype=bool)
         free[step.local_prescribed_rows()] = False
         active = free & (step.vapour > 0.0)
-        b = rhs.duplicate()
+        if not self._anywhere(active):
+            solve_plain(rhs, p)
+            active = free & (p.getArray(readonly=True) < step.floor)
+            if not self._anywhere(active):
+                return np.zeros_like(step.vapour)
+        b = rhs.duplicate()                                 # b - s V^n
         rhs.copy(b)
         with b as values:
             values -= step.system_scale() * step.vapour
         try:
-            if not self._anywhere(active):
-                solve_plain(rhs, p)
-                active = free & (p.getArray(readonly=True) < step.floor)
-                if not self._anywhere(active):
-                    return np.zeros_like(step.vapour)
             vapour = self._settle(active, free, p, b)
         finally:
             b.destroy()
@@ -122,7 +122,7 @@ class Complementarity:
         with p as values:
             values[active] = step.floor                     # exact: the rows are decoupled
         closed = np.union1d(step.local_prescribed_rows(), np.flatnonzero(active))
-        closure = self.closure_type(closed)
+        closure = BalanceClosure(closed)
         closure.close(p, lifted, self.A, "constrained")
         closure.destroy()
         lifted.destroy()

@@ -55,11 +55,13 @@ class FlowPower:
         self.local = np.zeros(len(TERMS))
         self.p_theta, self.dp, self.product = (template.duplicate() for _ in range(3))
 
-    def record(self, step, p_new, p_old, q, divergence, jumps, floor=None):
+    def record(self, step, p_new, p_old, q, divergence, jumps, vapour_source=None,
+               solved=None):
         """One step of ``step`` (a ThetaStep) from p_old to p_new with its sources q (or
         None), its coupling row's Q^T du (or None), content jumps (stored, skeleton) (or
-        None) and, under a floor, (the vapour's source, None) where the step solved it, or
-        (None, the pressure as solved before the floor raised it)."""
+        None) and, under a floor, the vapour's source where the step solved the floor
+        (``vapour_source``) or the pressure as solved before the floor raised it
+        (``solved``)."""
         dt, theta = step.dt, step.theta
         p_new.copy(self.dp)
         self.dp.axpy(-1.0, p_old)
@@ -81,11 +83,11 @@ class FlowPower:
         jump = 0.0 if jumps is None else self.dot(pt, jumps[0]) + self.dot(pt, jumps[1])
         injection = 0.0 if q is None else dt * self.dot(pt, q)
         floor_work = floor_mobility = 0.0
-        if floor is not None and floor[0] is not None:
-            floor_work = self.dot(pt, floor[0])
-        elif floor is not None:
+        if vapour_source is not None:
+            floor_work = self.dot(pt, vapour_source)
+        elif solved is not None:
             p_new.copy(self.dp)                                # dp is spent: the raise
-            self.dp.axpy(-1.0, floor[1])
+            self.dp.axpy(-1.0, solved)
             step.operator().mult(self.dp, self.product)
             floor_work = self.dot(pt, self.product) / step.system_scale()
             step.mobility_product(self.dp, self.product)

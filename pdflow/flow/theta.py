@@ -99,7 +99,7 @@ class ThetaStep:
         self.matrices, self.theta = matrices, float(theta)
         self.floor = floor
         # the floor solved in the step (cavitation.Complementarity) or projected after it
-        self.complementarity = cavitation.Complementarity(self, BalanceClosure) \
+        self.complementarity = cavitation.Complementarity(self) \
             if floor is not None and cavitation_solve == "complementarity" else None
         # vapour volume of each owned node under a floor [m^2]
         self.vapour = None if floor is None else np.zeros(matrices.S.getLocalSize()[0])
@@ -143,7 +143,7 @@ class ThetaStep:
         self._jump_pending = False
         self.iterations, self.total_iterations, self.reason = 0, 0, None
         self.solves, self.max_iterations = 0, 0
-        self.power = self._divergence = self._solved_pressure = None
+        self.power = self._divergence = self._floor_record = None
         # (the rows, not a bound method: a reference cycle would outlive PETSc at exit)
         self.closure = BalanceClosure(self._local_rows)
 
@@ -171,7 +171,8 @@ class ThetaStep:
         """Account the step's energies from now on (``FlowPower``, output.energy)."""
         self.power = FlowPower(self._rhs)
         self._divergence = self._rhs.duplicate()
-        self._solved_pressure = self._rhs.duplicate() if self.floor is not None else None
+        # the floor's vapour source or the pressure before its raise, for the account
+        self._floor_record = self._rhs.duplicate() if self.floor is not None else None
 
     def system_scale(self):
         """The factor the system matrix A = S + theta dt H is held multiplied by."""
@@ -336,25 +337,25 @@ class ThetaStep:
             work.copy(self._divergence)
         self._set_prescribed(rhs, self._g)
         self._extrapolate(p)
-        floor = None
+        floor = {}                      # what the energy account needs of the floor
         if self.complementarity is not None:
             change = self.complementarity.solve(p, rhs, self._solve_plain)
             self.ledger.record_cavitation(change)
             if self.power is not None:
-                with self._solved_pressure as values:
+                with self._floor_record as values:
                     values[:] = change
-                floor = (self._solved_pressure, None)       # the vapour's source
+                floor = {"vapour_source": self._floor_record}
         else:
             self._solve_plain(rhs, p)
             if self.floor is not None:
-                if self._solved_pressure is not None:
-                    p.copy(self._solved_pressure)
-                    floor = (None, self._solved_pressure)   # the solve's, before the raise
+                if self.power is not None:
+                    p.copy(self._floor_record)
+                    floor = {"solved": self._floor_record}
                 self._cavitate(p)
         self._solved(p)
         if self.power is not None:
             self.power.record(self, p, self.p_previous, q,
-                              self._divergence if coupled else None, jumps, floor)
+                              self._divergence if coupled else None, jumps, **floor)
         self.ledger.record_pressure(dt, p, self.p_previous, self._work)
         return self.iterations
 
@@ -431,7 +432,7 @@ class ThetaStep:
         if self.multigrid is not None:
             self.multigrid.destroy()
         for v in (self._rhs, self._work, self._du, self.p_previous, self.content_stored,
-                  self.content_skeleton, self._divergence, self._solved_pressure):
+                  self.content_skeleton, self._divergence, self._floor_record):
             if v is not None:
                 v.destroy()
         if self.power is not None:

@@ -55,4 +55,3 @@ def solver_statistics(step):
             "iterations_mean": step.total_iterations / max(step.solves, 1),
             "iterations_max": step.max_iterations, **step.lag.statistics(),
             **({} if step.complementarity is None else step.complementarity.statistics())}
-

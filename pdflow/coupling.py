@@ -82,10 +82,15 @@ class StaggeredPoroelastic(CentralDifference):
                               pressure_previous=self.flow.previous_pressure())
         if self.flow.solver.vapour is not None:
             state["nodes"]["vapour"] = self.flow.vapour()
+        if self.flow.solver.power is not None:
+            state["nodes"].update((name, self.grid.scalar_array(vec)) for name, vec
+                                  in self.flow.solver.power.state_vectors().items())
         return state
 
     def resume(self, step_index):
         super().resume(step_index)
+        if self.flow.solver.power is not None:
+            self.flow.solver.power.resumed(step_index)
         # A step leaves the solid's halo at u^{n-1} (its force pass), and the next step's
         # damage-to-flow update reads the crack aperture there.
         self.solid.ghosted_displacement(self.u_previous)

@@ -21,9 +21,9 @@ def test_the_floor_solved_in_the_step_closes_the_ledger_and_the_energy(pdflow, t
     """kgd-transition at 1 cm to 3 ms, its crack opening by jumps faster than the fluid
     follows: the crack grows as under the split (0.03 / 0.04 / 0.05 m at 1 / 2 / 3 ms), the
     vapour is the rows' residual at the floor's nodes, so the ledger closes at every sample
-    and the fluid's energy exactly, with no Darcy share in the floor's work (25 % of the work,
-    14 % of it Darcy's, under the split); the whole run's balance 1.14 % against 2.87 %
-    (measured). A step's active set settles in at most 3 solves."""
+    and the fluid's energy exactly, with no Darcy share in the floor's work: 9.3 % of the
+    work (16.8 %, 8.3 % of it Darcy's, under the split); the whole run's balance -0.51 %
+    against -0.47 % (measured). A step's active set settles in at most 3 solves."""
     out = tmp_path / "out"
     result = pdflow(["run", "kgd-transition", "-o", out,
                      *sets(*TRANSITION, "time.t_end=3e-3", "output.energy=true")])
@@ -39,8 +39,8 @@ def test_the_floor_solved_in_the_step_closes_the_ledger_and_the_energy(pdflow, t
     energy = summary["results"]["energy"]["coupled"]
     assert abs(energy["fluid_residual_over_work"]) < 1e-9
     assert energy["floor_mobility_over_work"] == 0.0
-    assert energy["floor_over_work"] == pytest.approx(0.157, abs=0.003)
-    assert energy["residual_over_work"] == pytest.approx(0.0114, abs=0.001)
+    assert energy["floor_over_work"] == pytest.approx(0.0929, abs=0.003)
+    assert energy["residual_over_work"] == pytest.approx(-0.0051, abs=0.0005)
     solver = summary["flow_solver"]
     assert solver["floor_sets"] > 0 and solver["floor_sets_max"] <= 3
 

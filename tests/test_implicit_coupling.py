@@ -104,22 +104,23 @@ def test_the_implicit_coupling_holds_the_fluid_whatever_the_fluid_stiffness(kgd_
 
 
 @pytest.mark.slow
-def test_the_energy_of_the_implicit_coupling_closes_as_its_step_falls(kgd_implicit, pdflow,
-                                                                       tmp_path):
+def test_the_energy_of_the_implicit_coupling_closes_at_its_own_step(kgd_implicit, pdflow,
+                                                                      tmp_path):
     """kgd at 1 cm, 3 ms: the fluid's rows close to the solver's tolerance with the system's
-    K p^{n+1} counted as the fluid's work on the skeleton (not as stored energy); the work
-    the fluid does on the solid differs from the pressure's work on it by the pairing of
-    Newmark's average with Crank-Nicolson's (-1/4 of the sum of a step's change of pressure
-    times its change of increment, large where a column breaks): -2.89 % of the work at
-    the scene's step, -1.54 % at half of it (measured; the staggered step pairs them exactly,
-    -0.22 % at its own step a third of this one)."""
+    K p^{n+1} counted as the fluid's work on the skeleton (not as stored energy), and with
+    the rows of two steps weighted by Newmark's average, as the momentum row takes the
+    pressure, the fluid's work on the skeleton is the pressure's work on the solid but for
+    the steps where a column's break changes Q: +0.22 % of the work at the scene's step,
+    -0.05 % at half of it (measured; the crack-held test below has no such step). The whole
+    run closes to 1 % at either step (+0.97 / +0.27 %; Crank-Nicolson's weight of each row
+    alone left -2.89 / -1.54 % in the coupling)."""
     energy = kgd_implicit(2.2e9)[1]["results"]["energy"]
     assert energy["measure"] == "coupled"
     c = energy["coupled"]
     assert abs(c["fluid_residual_over_work"]) < 1e-9
-    assert c["final"]["injection_work"] == pytest.approx(6.935, rel=2e-3)
-    assert c["coupling_mismatch_over_work"] == pytest.approx(-0.0289, abs=0.001)
-    assert c["residual_over_work"] == pytest.approx(-0.0213, abs=0.001)
+    assert c["final"]["injection_work"] == pytest.approx(6.932, rel=2e-3)
+    assert c["coupling_mismatch_over_work"] == pytest.approx(0.00217, abs=0.0003)
+    assert c["residual_over_work"] == pytest.approx(0.00974, abs=0.0005)
     half = tmp_path / "half"
     dt = kgd_implicit(2.2e9)[1]["dt"]
     result = pdflow(["run", "kgd", "-o", half, *sets(*KGD_3MS, f"time.dt={dt / 2}"),
@@ -127,8 +128,32 @@ def test_the_energy_of_the_implicit_coupling_closes_as_its_step_falls(kgd_implic
     assert result.returncode == 0, result.stderr
     finer = read_summary(half)["results"]["energy"]["coupled"]
     assert abs(finer["fluid_residual_over_work"]) < 1e-9
-    assert finer["coupling_mismatch_over_work"] == pytest.approx(-0.0154, abs=0.001)
-    assert abs(finer["residual_over_work"]) < abs(c["residual_over_work"]) * 0.6
+    assert finer["coupling_mismatch_over_work"] == pytest.approx(-0.00054, abs=0.0003)
+    assert finer["residual_over_work"] == pytest.approx(0.00270, abs=0.0005)
+
+
+#: kgd's crack held at 2 x 10 cm under the implicit coupling: Q never changes
+HELD_CRACK = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]", "fracture.propagate=false",
+              "fracture.initial_crack.from=-0.1", "fracture.initial_crack.to=0.1",
+              "output.energy=true"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("K_w", [2.2e9, 2.2e10])
+def test_the_implicit_couplings_two_sides_are_one_where_q_holds(pdflow, tmp_path, K_w):
+    """kgd's held crack (no change of domain, so Q is the same at every step), at the
+    scene's water and ten times stiffer: the fluid's work on the skeleton and the
+    pressure's work on the solid are the same sum, to round-off (7e-15 of the work,
+    measured), by construction of the account, not by a small step."""
+    out = tmp_path / "held"
+    result = pdflow(["run", "kgd", "-o", out, *sets(*HELD_CRACK,
+                                                    f"flow.fluid_bulk_modulus={K_w}"),
+                     *IMPLICIT])
+    assert result.returncode == 0, result.stderr
+    c = read_summary(out)["results"]["energy"]["coupled"]
+    assert c["final"]["pressure_work"] > 0.4 * c["final"]["injection_work"]
+    assert abs(c["coupling_mismatch_over_work"]) < 1e-12
+    assert abs(c["fluid_residual_over_work"]) < 1e-9
 
 
 @pytest.mark.slow
@@ -162,11 +187,13 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     under a floor at -0.1 MPa) at 1 cm to 3 ms: the floor's raise also opens the solid by
     K of it in the step, and the vapour takes S 1 + K^T 1 of it, so the ledger closes at every
     sample, with the scene's fluid and a ten times stiffer one. The raise is a source in the
-    fluid's rows, whose work closes them: 25.3 % of the work, 14.0 % of it through Darcy's
-    rows (a node raised after the solve, its neighbours' fluxes not), the rest the vapour's
-    volume at the Crank-Nicolson pressure, which across a column's break averages the
-    pressure before it with the floor (measured). The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3
-    ms there) in a third of its 2749 steps."""
+    fluid's rows, whose work closes them: 16.8 % of the work, 8.3 % through Darcy's rows (a
+    node raised after the solve, its neighbours' fluxes not), the rest the vapour's volume
+    at Newmark's average pressure, which across a column's break averages the pressure
+    before it with the floor (measured); the whole run closes to 0.5 % with either fluid
+    (-0.47 %, and -0.50 % with the stiffer one, where the floor's work is 88 % of the work).
+    The crack grows as under the staggered step (0.03 / 0.04 / 0.05 m at 1 / 2 / 3 ms
+    there) in a third of its 2749 steps."""
     out = tmp_path / "out"
     result = pdflow(["run", "kgd-transition", "-o", out, *IMPLICIT,
                      *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]",
@@ -177,8 +204,9 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     # the floor's raise is a source in the fluid's rows: with its work they close
     energy = read_summary(out)["results"]["energy"]["coupled"]
     assert abs(energy["fluid_residual_over_work"]) < 1e-9
-    assert energy["floor_over_work"] == pytest.approx(0.2531, abs=0.002)
-    assert energy["floor_mobility_over_work"] == pytest.approx(0.1398, abs=0.002)
+    assert energy["floor_over_work"] == pytest.approx(0.1680, abs=0.002)
+    assert energy["floor_mobility_over_work"] == pytest.approx(0.0834, abs=0.002)
+    assert energy["residual_over_work"] == pytest.approx(-0.0047, abs=0.0005)
     injected = np.maximum(history["volume_injected"], 1e-12)
     assert np.abs(history["volume_residual"] / injected).max() < 1e-10
     t, length = history["time"], history["crack_length"]
@@ -189,12 +217,15 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     stiff = tmp_path / "stiff"
     result = pdflow(["run", "kgd-transition", "-o", stiff, *IMPLICIT,
                      *sets("grid.dx=0.01", "time.t_end=3e-3", "output.times=[]",
-                           "flow.fluid_bulk_modulus=2.2e10")])
+                           "flow.fluid_bulk_modulus=2.2e10", "output.energy=true")])
     assert result.returncode == 0, result.stderr
     history = read_history(stiff)
     assert history["volume_cavitated"].max() > 1e-6
     injected = np.maximum(history["volume_injected"], 1e-12)
     assert np.abs(history["volume_residual"] / injected).max() < 1e-10
+    energy = read_summary(stiff)["results"]["energy"]["coupled"]
+    assert energy["floor_over_work"] == pytest.approx(0.884, abs=0.01)
+    assert energy["residual_over_work"] == pytest.approx(-0.0050, abs=0.001)
 
 
 @pytest.mark.parametrize("overrides, message", [

@@ -313,3 +313,35 @@ def test_a_study_run_killed_with_its_session_continues_from_its_checkpoint(tmp_p
     fresh = runs.study_run(other, scene, tougher, ranks=2)
     assert fresh.returncode == 0 and "continuing from" not in fresh.stdout, fresh.stderr
     assert runs.finished_run(other, load_scene(scene, tougher)) is not None
+
+
+@pytest.mark.slow
+@pytest.mark.mpi
+@pytest.mark.parametrize("coupling_step", ["implicit", "staggered"])
+def test_the_energy_account_restarts_bit_for_bit(pdflow, tmp_path, coupling_step):
+    """kgd with its energy account and the tip bonds' log, killed after the checkpoint of
+    step 150 on two ranks: the observers' states are every rank's (parallel HDF5 hangs at
+    the file's close if the ranks write different attributes), the implicit coupling's
+    account weights each step's flow rows with the previous step's too (Newmark's average),
+    so those rows and p^{n-1} are in the checkpoint, and the history, its energy terms
+    included, continues bit for bit, as do the tip bonds' breaking times."""
+    args = ["kgd", "--set", "grid.dx=0.01", "--set", "time.t_end=1e-3",
+            "--set", "output.times=[]", "--set", "output.energy=true",
+            "--set", "output.tip_bonds=2", "--set", "output.history_every=10",
+            "--set", "output.checkpoint_every=150",
+            "--set", f"flow.coupling_step={coupling_step}"]
+    reference, killed = tmp_path / "reference", tmp_path / "killed"
+    result = pdflow(["run", *args, "-o", reference], ranks=2)
+    assert result.returncode == 0, result.stderr
+    attrs = kill_after_checkpoint(args, 2, killed, tmp_path / "killed.log")
+    assert attrs["step"] == 150
+    result = pdflow(["run", *args, "-o", killed, "--restart"], ranks=2)
+    assert result.returncode == 0, result.stderr
+    columns, rows = history_rows(killed)
+    _, expected = history_rows(reference)
+    assert np.abs(expected[:, columns.index("coupling_work")]).max() > 0.0
+    assert np.array_equal(rows, expected)
+    ends = [json.loads((d / "summary.json").read_text())["results"] for d in (reference, killed)]
+    assert ends[1]["energy"] == ends[0]["energy"]
+    broken = [b for b in ends[0]["tip_bonds"] if b["time"] is not None]
+    assert broken and ends[1]["tip_bonds"] == ends[0]["tip_bonds"]

@@ -5,6 +5,7 @@ drained solid only (docs/design.md, "The coupling implicit in the pressure step"
 import numpy as np
 from petsc4py import PETSc
 
+from pdflow.flow.power import NewmarkPower
 from pdflow.flow.theta import ThetaStep
 
 
@@ -24,6 +25,8 @@ class ImplicitCouplingStep(ThetaStep):
     its 9-point rows), and K is formed again, with A's pattern, only when a Biot coefficient
     changed (a change of domain); the incremental update adds the storage and mobility
     changes into A as in ``ThetaStep``."""
+
+    POWER = NewmarkPower           # the energy account of the momentum row's average
 
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
                  floor=None, content_form=False, factor=None, cavitation_solve="split"):

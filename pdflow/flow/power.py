@@ -34,9 +34,9 @@ and sits beside injection_work. Of it
                                                    rest, p_theta . (A - theta dt H) Delta, is
                                                    the vapour's volume at p_theta)
 
-Under the implicit coupling the system also holds K p^{n+1}
-(the skeleton's volume change the step's own pressure makes): it belongs to coupling_work,
-not to the stored energy.
+Under the implicit coupling the system also holds K p^{n+1} (the skeleton's volume change
+the step's own pressure makes): it belongs to coupling_work, not to the stored energy, and
+the rows are weighted by Newmark's average instead (``NewmarkPower``).
 S dp is taken as A dp / scale - theta dt H dp (A = S + theta dt H, as the solver holds it),
 so flow that has released S (``FrozenThetaStep``) is accounted for too. Each rank keeps its
 own partial sums (``local``).
@@ -49,11 +49,13 @@ TERMS = ("injection_work", "fluid_stored_energy", "coupling_work", "viscous_diss
 
 
 class FlowPower:
-    """Energies of the flow steps since the start, on this rank [J per unit thickness]."""
+    """Energies of the flow steps since the start, on this rank [J per unit thickness]:
+    each step's rows, term by term (``rows``), weighted by its p_theta."""
 
     def __init__(self, template):
         self.local = np.zeros(len(TERMS))
         self.p_theta, self.dp, self.product = (template.duplicate() for _ in range(3))
+        self.rows = [template.duplicate() for _ in TERMS]
 
     def record(self, step, p_new, p_old, q, divergence, jumps, vapour_source=None,
                solved=None):
@@ -62,42 +64,112 @@ class FlowPower:
         None) and, under a floor, the vapour's source where the step solved the floor
         (``vapour_source``) or the pressure as solved before the floor raised it
         (``solved``)."""
+        self.take_rows(step, p_new, p_old, q, divergence, jumps, vapour_source, solved)
+        self.local += self.weighted(self.p_theta, self.rows)
+
+    def take_rows(self, step, p_new, p_old, q, divergence, jumps, vapour_source, solved):
+        """``rows`` = the step's row terms in TERMS' order (their sum over the terms, the
+        sources' signs turned, is the step's residual); p_theta and dp by the way."""
         dt, theta = step.dt, step.theta
+        injection, stored, coupling, viscous, jump, floor, floor_mobility = self.rows
         p_new.copy(self.dp)
         self.dp.axpy(-1.0, p_old)
         p_old.copy(self.p_theta)
         self.p_theta.axpy(theta, self.dp)
-        pt = self.p_theta.getArray(readonly=True)
-        step.operator().mult(self.dp, self.product)            # scale (S + theta dt H) dp
-        self.product.scale(1.0 / step.system_scale())
-        stored = self.dot(pt, self.product)
+        step.operator().mult(self.dp, stored)                  # scale (S + theta dt H) dp
+        stored.scale(1.0 / step.system_scale())
         step.mobility_product(self.dp, self.product)
-        stored -= theta * dt * self.dot(pt, self.product)
-        step.mobility_product(self.p_theta, self.product)
-        viscous = dt * self.dot(pt, self.product)
-        coupling = 0.0 if divergence is None else self.dot(pt, divergence)
+        stored.axpy(-theta * dt, self.product)
+        step.mobility_product(self.p_theta, viscous)
+        viscous.scale(dt)
+        coupling.set(0.0)
+        if divergence is not None:
+            coupling.axpy(1.0, divergence)
         if step.system_coupling(self.dp, self.product):
-            stored -= self.dot(pt, self.product)
+            stored.axpy(-1.0, self.product)
             step.system_coupling(p_new, self.product)
-            coupling += self.dot(pt, self.product)
-        jump = 0.0 if jumps is None else self.dot(pt, jumps[0]) + self.dot(pt, jumps[1])
-        injection = 0.0 if q is None else dt * self.dot(pt, q)
-        floor_work = floor_mobility = 0.0
+            coupling.axpy(1.0, self.product)
+        jump.set(0.0)
+        if jumps is not None:
+            jump.axpy(1.0, jumps[0])
+            jump.axpy(1.0, jumps[1])
+        injection.set(0.0)
+        if q is not None:
+            injection.axpy(dt, q)
+        floor.set(0.0)
+        floor_mobility.set(0.0)
         if vapour_source is not None:
-            floor_work = self.dot(pt, vapour_source)
+            floor.axpy(1.0, vapour_source)
         elif solved is not None:
             p_new.copy(self.dp)                                # dp is spent: the raise
             self.dp.axpy(-1.0, solved)
-            step.operator().mult(self.dp, self.product)
-            floor_work = self.dot(pt, self.product) / step.system_scale()
-            step.mobility_product(self.dp, self.product)
-            floor_mobility = theta * dt * self.dot(pt, self.product)
-        self.local += (injection, stored, coupling, viscous, jump, floor_work, floor_mobility)
+            step.operator().mult(self.dp, floor)
+            floor.scale(1.0 / step.system_scale())
+            step.mobility_product(self.dp, floor_mobility)
+            floor_mobility.scale(theta * dt)
 
-    def dot(self, values, vec):
-        """This rank's share of p_theta . vec (owned rows)."""
-        return float(np.dot(values, vec.getArray(readonly=True)))
+    @staticmethod
+    def weighted(weight, rows):
+        """This rank's share of weight . row for each row (owned rows)."""
+        values = weight.getArray(readonly=True)
+        return np.array([np.dot(values, row.getArray(readonly=True)) for row in rows])
+
+    def state_vectors(self):
+        """What a restart needs besides ``local``, Vecs by name (nothing: a step's account is
+        its own)."""
+        return {}
+
+    def resumed(self, step_index):
+        """Continue after ``state_vectors`` were read back at ``step_index``."""
 
     def destroy(self):
-        for vec in (self.p_theta, self.dp, self.product):
+        for vec in (self.p_theta, self.dp, self.product, *self.rows):
+            vec.destroy()
+
+
+class NewmarkPower(FlowPower):
+    """The implicit coupling's account: its momentum row takes Newmark's average p_bar^n =
+    (p^{n+1} + 2 p^n + p^{n-1}) / 4 against v^n dt = (du^{n+1/2} + du^{n-1/2}) / 2, so the
+    flow's rows n - 1 and n, averaged, are weighted by p_bar^n (docs/design.md): the fluid's
+    work on the skeleton is then the pressure's work on the solid term by term, wherever Q
+    stays the same over the two steps. The previous step's rows and p^{n-1} are kept
+    (zero rows and p^{-1} = p^0 before the first step, as the solid's v^{-1/2})."""
+
+    def __init__(self, template):
+        super().__init__(template)
+        self.previous_rows = [template.duplicate() for _ in TERMS]
+        for row in self.previous_rows:
+            row.set(0.0)
+        self.p_before = template.duplicate()                  # p^{n-1}
+        self.started = False
+
+    def record(self, step, p_new, p_old, q, divergence, jumps, vapour_source=None,
+               solved=None):
+        self.take_rows(step, p_new, p_old, q, divergence, jumps, vapour_source, solved)
+        if not self.started:
+            p_old.copy(self.p_before)
+            self.started = True
+        weight = self.p_theta                                  # spent: p_bar^n
+        p_new.copy(weight)
+        weight.axpy(2.0, p_old)
+        weight.axpy(1.0, self.p_before)
+        weight.scale(0.25)
+        self.local += 0.5 * (self.weighted(weight, self.rows) +
+                             self.weighted(weight, self.previous_rows))
+        self.rows, self.previous_rows = self.previous_rows, self.rows
+        p_old.copy(self.p_before)
+
+    def state_vectors(self):
+        """The previous step's rows and p^{n-1}."""
+        vectors = {"energy_p_before": self.p_before}
+        vectors.update(("energy_row_" + name, row)
+                       for name, row in zip(TERMS, self.previous_rows))
+        return vectors
+
+    def resumed(self, step_index):
+        self.started = step_index > 0
+
+    def destroy(self):
+        super().destroy()
+        for vec in (self.p_before, *self.previous_rows):
             vec.destroy()

@@ -101,14 +101,26 @@ class Energy(Observer):
         return list(parallel.total(self.comm, np.array(local)))
 
     def state(self):
+        """Every rank's partial sums (collective: the checkpoint's attribute is the same on
+        all ranks, as parallel HDF5 needs)."""
         if self.powers is None:
             return None
-        return {"solid": self.powers[0].local.tolist(), "flow": self.powers[1].local.tolist()}
+        local = [*self.powers[0].local.tolist(), *self.powers[1].local.tolist()]
+        return {"ranks": parallel.gathered(self.comm, local)}
 
     def restore(self, state):
-        if self.powers is not None and state is not None:
-            self.powers[0].local[:] = state["solid"]
-            self.powers[1].local[:] = state["flow"]
+        """Each rank its own sums at the writer's size; at another size rank 0 takes their
+        total (the sums are added over the ranks at each sample)."""
+        if self.powers is None or state is None:
+            return
+        ranks = np.array(state["ranks"], dtype=float)
+        if len(ranks) == self.comm.size:
+            mine = ranks[self.comm.rank]
+        else:
+            mine = ranks.sum(axis=0) if self.comm.rank == 0 else np.zeros(ranks.shape[1])
+        solid = len(self.powers[0].local)
+        self.powers[0].local[:] = mine[:solid]
+        self.powers[1].local[:] = mine[solid:]
 
     def results(self, history):
         total = np.add(history.column("kinetic_energy"), history.column("strain_energy"))

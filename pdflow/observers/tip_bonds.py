@@ -61,7 +61,14 @@ class TipBonds(Observer):
                 f"{1 + max((b['column'] for b in bonds), default=-1)} columns ahead of the tip"]
 
     def state(self):
-        return {"broken_at": self.broken_at}
+        """The broken bonds of all ranks, by row, column and offset (collective: the
+        checkpoint's attribute is the same on all ranks, whatever owns each bond)."""
+        mine = [[b["row"], b["column"], *b["offset"], t]
+                for b, t in zip(self.bonds, self.broken_at) if t is not None]
+        return {"broken": [bond for part in parallel.gathered(self.comm, mine)
+                           for bond in part]}
 
     def restore(self, state):
-        self.broken_at = list(state["broken_at"])
+        times = {tuple(bond[:4]): bond[4] for bond in state["broken"]}
+        self.broken_at = [times.get((b["row"], b["column"], *b["offset"]))
+                          for b in self.bonds]

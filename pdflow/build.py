@@ -27,6 +27,7 @@ from pdflow.errors import SceneError
 from pdflow.explicit import CentralDifference
 from pdflow.flow.domains import FractureFlow, stiffest_mix
 from pdflow.flow.problem import FlowProblem
+from pdflow.flow.implicit import newmark_weights
 from pdflow.flow.properties import check_flow_properties, poro_properties
 from pdflow.flow.solver_options import install_flow_options
 from pdflow.grid import Grid
@@ -112,8 +113,9 @@ def build_dynamic(scene, comm):
         model, flow_problem = CentralDifference(grid, solid, loads, dt, stages, damping), None
     else:
         frac = scene["fracture"]
-        implicit = ImplicitPoroelastic.coupling_factor(dt, solid.material.rho, grid.dx, damping) \
-            if implicit_coupling(scene) else None
+        implicit = ImplicitPoroelastic.coupling_factor(
+            dt, solid.material.rho, grid.dx, damping,
+            newmark_weights(flow["coupling_gamma"])[0]) if implicit_coupling(scene) else None
         flow_problem = FlowProblem(grid, poro, flow, scene["boundaries"], dt,
                                    fractured=frac is not None,
                                    content_form=frac is not None and

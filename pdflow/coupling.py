@@ -138,22 +138,22 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
     the trapezoidal rule (no bound on dt from it, no numerical damping) and the explicit step
     faces the drained solid only. A step: the solid's force at u^n and the known part of
     p_bar's force, the prediction u*, the pressure solve (``ImplicitCouplingStep``), then the
-    force of p^{n+1} / 4."""
-
-    #: Newmark's beta: the weight of p^{n+1} in the momentum row's pressure
-    WEIGHT = 0.25
+    force of p^{n+1} / 4. ``flow.coupling_gamma`` > 1/2 takes the damped members of
+    Newmark's family instead (the flow step's ``weights``, ``newmark_weights``)."""
 
     def __init__(self, grid, solid, loads, dt, stages, flow, damping=0.0):
         super().__init__(grid, solid, loads, dt, stages, flow, damping)
+        self.weights = flow.solver.weights            # (beta, b, c): one source for both rows
         self.u_star = self.u.duplicate()
         self.p_known = flow.p.duplicate()
         self._solving = False
 
-    @classmethod
-    def coupling_factor(cls, dt, rho, dx, damping):
+    @staticmethod
+    def coupling_factor(dt, rho, dx, damping, beta):
         """C of u^{n+1} = u* + C Q p^{n+1}: the central difference's dt^2 / rho per unit
-        volume dx^2, with the damped step's 1 / (1 + c dt / 2) and the weight of p^{n+1}."""
-        return cls.WEIGHT * dt * dt / ((1.0 + 0.5 * damping * dt) * rho * dx * dx)
+        volume dx^2, with the damped step's 1 / (1 + c dt / 2) and beta, the weight of
+        p^{n+1}."""
+        return beta * dt * dt / ((1.0 + 0.5 * damping * dt) * rho * dx * dx)
 
     def internal_force(self):
         if not self._solving:
@@ -172,7 +172,7 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
                 np.copyto(self._step_pressure_force, known)
             self._solve_pressure(f)
             share = self.flow.fe_force_density()
-            f += np.multiply(share, self.WEIGHT, out=share)
+            f += np.multiply(share, self.weights[0], out=share)
             if self.power is not None:
                 self._step_pressure_force += share
                 self._pressure_force = self._step_pressure_force
@@ -183,11 +183,11 @@ class ImplicitPoroelastic(StaggeredPoroelastic):
         self._step_pressure_force = np.zeros_like(self.v_half)
 
     def _known_pressure(self):
-        """(2 p^n + p^{n-1}) / 4, p_bar less its p^{n+1} share (the solver holds p^{n-1})."""
+        """b p^n + c p^{n-1}, p_bar less its p^{n+1} share (the solver holds p^{n-1})."""
         known = self.p_known
-        self.flow.p.copy(known)
-        known.scale(0.5)
-        known.axpy(0.25, self.flow.solver.p_previous)
+        _, b, c = self.weights
+        known.set(0.0)
+        known.maxpy([b, c], [self.flow.p, self.flow.solver.p_previous])
         return known
 
     def _solve_pressure(self, f):

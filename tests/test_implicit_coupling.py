@@ -19,21 +19,24 @@ def sets(*overrides):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("dt, u_error, p_error", [(1e-5, 2.579e-3, 6.801e-3),
-                                                  (2e-5, 2.594e-3, 1.377e-2)])
+@pytest.mark.parametrize("dt, gamma, u_error, p_error", [(1e-5, 0.5, 2.579e-3, 6.801e-3),
+                                                         (2e-5, 0.5, 2.594e-3, 1.377e-2),
+                                                         (1e-5, 0.6, 3.059e-3, 9.274e-3)])
 def test_the_column_at_steps_beyond_the_staggered_bound_follows_the_exact_solution(
-        pdflow, tmp_path, dt, u_error, p_error):
+        pdflow, tmp_path, dt, gamma, u_error, p_error):
     """The column's staggered step is bounded by its undrained stiffness (6.78e-6 s); the
     implicit coupling's by the drained solid (2.54e-5 s), so it runs the paper's 1e-5 s and
     2e-5 s. The settlement keeps the staggered run's error (2.572e-3 at 5e-6 s); the bottom
     pressure's error grows with dt (8.7e-4 staggered at 5e-6 s): the undrained wave the step
-    starts, about 3 and 6 steps a period here, is resolved less well (measured values)."""
+    starts, about 3 and 6 steps a period here, is resolved less well (measured values); the
+    damped average (gamma 0.6) costs the first-order lag of its force: 3.06e-3 and 9.27e-3."""
     refused = pdflow(["run", "consolidation", "-o", tmp_path / "staggered",
                       "--set", f"time.dt={dt}"])
     assert refused.returncode == 2
     assert "above the stable limit 6.779e-06 s" in refused.stderr
     out = tmp_path / "implicit"
-    result = pdflow(["run", "consolidation", "-o", out, "--set", f"time.dt={dt}", *IMPLICIT])
+    result = pdflow(["run", "consolidation", "-o", out, "--set", f"time.dt={dt}", *IMPLICIT,
+                     "--set", f"flow.coupling_gamma={gamma}"])
     assert result.returncode == 0, result.stderr
     summary = read_summary(out)
     assert summary["stable_step"]["stiffness"] == "drained"
@@ -139,15 +142,17 @@ HELD_CRACK = ["grid.dx=0.02", "time.t_end=3e-3", "output.times=[]", "fracture.pr
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("K_w", [2.2e9, 2.2e10])
-def test_the_implicit_couplings_two_sides_are_one_where_q_holds(pdflow, tmp_path, K_w):
+@pytest.mark.parametrize("K_w, gamma", [(2.2e9, 0.5), (2.2e10, 0.5), (2.2e9, 0.6)])
+def test_the_implicit_couplings_two_sides_are_one_where_q_holds(pdflow, tmp_path, K_w,
+                                                                 gamma):
     """kgd's held crack (no change of domain, so Q is the same at every step), at the
-    scene's water and ten times stiffer: the fluid's work on the skeleton and the
-    pressure's work on the solid are the same sum, to round-off (7e-15 of the work,
-    measured), by construction of the account, not by a small step."""
+    scene's water and ten times stiffer, and with the damped average: the fluid's work on
+    the skeleton and the pressure's work on the solid are the same sum, to round-off (2e-15
+    to 7e-15 of the work, measured), by construction of the account, not by a small step."""
     out = tmp_path / "held"
     result = pdflow(["run", "kgd", "-o", out, *sets(*HELD_CRACK,
-                                                    f"flow.fluid_bulk_modulus={K_w}"),
+                                                    f"flow.fluid_bulk_modulus={K_w}",
+                                                    f"flow.coupling_gamma={gamma}"),
                      *IMPLICIT])
     assert result.returncode == 0, result.stderr
     c = read_summary(out)["results"]["energy"]["coupled"]
@@ -228,9 +233,33 @@ def test_the_implicit_coupling_books_the_floors_vapour_with_the_opening_it_makes
     assert energy["residual_over_work"] == pytest.approx(-0.0050, abs=0.001)
 
 
+@pytest.mark.slow
+def test_the_damped_average_carries_kgd_transition_at_m_r_4_through(pdflow, tmp_path):
+    """kgd-transition at 1 cm and m_r = 4 under the implicit coupling and the floor, at 0.9
+    of the drained bound: with the trapezoidal average (gamma 1/2) the floor's work feeds
+    the undamped undrained modes until the run stops at step 400 with a diagnosis (exit 3);
+    with gamma = 0.6 they decay by 0.82 a step and the run reaches 3 ms with its energy
+    closed to 1.2 % (-1.17 %, measured) and the crack of m_r = 2 and 3 (0.05 m)."""
+    args = ["run", "kgd-transition", *IMPLICIT,
+            *sets("grid.dx=0.01", "grid.m_r=4", "time.t_end=3e-3", "output.times=[]",
+                  "output.energy=true")]
+    undamped = pdflow([*args, "-o", tmp_path / "undamped"])
+    assert undamped.returncode == 3
+    assert "numerical instability at step 400" in undamped.stderr
+    out = tmp_path / "damped"
+    damped = pdflow([*args, "-o", out, "--set", "flow.coupling_gamma=0.6"])
+    assert damped.returncode == 0, damped.stderr
+    summary = read_summary(out)
+    energy = summary["results"]["energy"]["coupled"]
+    assert energy["residual_over_work"] == pytest.approx(-0.0117, abs=0.001)
+    assert read_history(out)["crack_length"][-1] == pytest.approx(0.05)
+
+
 @pytest.mark.parametrize("overrides, message", [
     (["fracture.volume_coupling=paper"], "flow.coupling_step = implicit needs "
                                          "fracture.volume_coupling = conserved"),
+    (["flow.coupling_step=staggered", "flow.coupling_gamma=0.6"],
+     "flow.coupling_gamma = 0.6 needs flow.coupling_step = implicit"),
 ])
 def test_what_the_implicit_coupling_does_not_carry_is_refused(pdflow, tmp_path, overrides,
                                                               message):

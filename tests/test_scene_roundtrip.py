@@ -87,17 +87,21 @@ def test_a_run_runs_again_from_its_scene_yaml(pdflow, tmp_path):
 
 
 def test_a_field_added_with_the_earlier_behaviour_as_default_keeps_earlier_hashes():
-    """flow.cavitation came after runs and checkpoints of the saturated scenes were made:
-    at its default (split, what those runs did) the hash is that of the scene without the
-    field, so they are read again and continued; set otherwise, it is a new scene."""
+    """flow.cavitation and flow.coupling_gamma came after runs and checkpoints of the
+    saturated scenes were made: at their defaults (split and 1/2, what those runs did) the
+    hash is that of the scene without the fields, so they are read again and continued;
+    either set otherwise makes a new scene."""
     import copy
     import hashlib
     scene = load_scene("kgd-transition")
-    assert scene["flow"]["cavitation"] == "split"
+    assert (scene["flow"]["cavitation"], scene["flow"]["coupling_gamma"]) == ("split", 0.5)
     before = copy.deepcopy(scene)
-    del before["flow"]["cavitation"]
+    del before["flow"]["cavitation"], before["flow"]["coupling_gamma"]
     earlier = hashlib.sha256(complete_text(before).encode("utf-8")).hexdigest()
     assert scene_hash(scene) == earlier
     assert scene["flow"]["cavitation"] == "split"          # the scene itself untouched
-    other = load_scene("kgd-transition", ["flow.cavitation=complementarity"])
-    assert scene_hash(other) != earlier
+    for change in ("flow.cavitation=complementarity",
+                   "flow.coupling_gamma=0.6", "flow.coupling_step=implicit"):
+        other = load_scene("kgd-transition", [change] + (
+            ["flow.coupling_step=implicit"] if "gamma" in change else []))
+        assert scene_hash(other) != earlier, change

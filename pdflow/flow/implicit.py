@@ -9,6 +9,16 @@ from pdflow.flow.power import NewmarkPower
 from pdflow.flow.theta import ThetaStep
 
 
+def newmark_weights(gamma=0.5):
+    """(beta, b, c) of the momentum row's pressure beta p^{n+1} + b p^n + c p^{n-1}: Newmark's
+    three-level average with beta = (gamma + 1/2)^2 / 4, b = 1/2 - 2 beta + gamma,
+    c = 1/2 + beta - gamma (docs/design.md): gamma = 1/2 the trapezoidal (1/4, 1/2, 1/4),
+    no numerical damping; above it the unresolved undrained modes decay by sqrt(c / beta) a
+    step and the pressure's force lags by (gamma - 1/2) dt; 3/2 is p^{n+1} alone."""
+    beta = 0.25 * (gamma + 0.5) ** 2
+    return beta, 0.5 - 2.0 * beta + gamma, 0.5 + beta - gamma
+
+
 class ImplicitCouplingStep(ThetaStep):
     """The theta step with the coupling implicit (``flow.coupling_step: implicit``,
     docs/design.md): the solid's displacement at the step's end is u^{n+1} = u* + C Q p^{n+1},
@@ -26,14 +36,14 @@ class ImplicitCouplingStep(ThetaStep):
     changed (a change of domain); the incremental update adds the storage and mobility
     changes into A as in ``ThetaStep``."""
 
-    POWER = NewmarkPower           # the energy account of the momentum row's average
-
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
-                 floor=None, content_form=False, factor=None, cavitation_solve="split"):
+                 floor=None, content_form=False, factor=None, cavitation_solve="split",
+                 weights=newmark_weights()):
         if matrices.Qt is None:
             raise ValueError("the implicit coupling needs the assembled coupling "
                              "(FlowMatrices(assembled_coupling=True))")
         self.factor = float(factor)
+        self.weights = tuple(float(w) for w in weights)      # newmark_weights
         self.K = self._k_revision = None
         self._k_stale = False
         self._k_row_sums = self._k_row_sums_revision = None
@@ -44,6 +54,9 @@ class ImplicitCouplingStep(ThetaStep):
         super()._prepare(*args)
         self.stencil = None
         self._k_work = self._rhs.duplicate()
+
+    def _power_account(self):
+        return NewmarkPower(self._rhs, self.weights)
 
     def _mg_stencil_min_nodes(self):
         """Never: the multigrid's levels keep AIJ (P^T A P of a 25-point A is 25-point)."""

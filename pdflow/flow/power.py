@@ -129,14 +129,16 @@ class FlowPower:
 
 class NewmarkPower(FlowPower):
     """The implicit coupling's account: its momentum row takes Newmark's average p_bar^n =
-    (p^{n+1} + 2 p^n + p^{n-1}) / 4 against v^n dt = (du^{n+1/2} + du^{n-1/2}) / 2, so the
-    flow's rows n - 1 and n, averaged, are weighted by p_bar^n (docs/design.md): the fluid's
-    work on the skeleton is then the pressure's work on the solid term by term, wherever Q
-    stays the same over the two steps. The previous step's rows and p^{n-1} are kept
-    (zero rows and p^{-1} = p^0 before the first step, as the solid's v^{-1/2})."""
+    beta p^{n+1} + b p^n + c p^{n-1} (``weights``; (1/4, 1/2, 1/4) at gamma = 1/2) against
+    v^n dt = (du^{n+1/2} + du^{n-1/2}) / 2, so the flow's rows n - 1 and n, averaged, are
+    weighted by p_bar^n (docs/design.md): the fluid's work on the skeleton is then the
+    pressure's work on the solid term by term, wherever Q stays the same over the two
+    steps. The previous step's rows and p^{n-1} are kept (zero rows and p^{-1} = p^0 before
+    the first step, as the solid's v^{-1/2})."""
 
-    def __init__(self, template):
+    def __init__(self, template, weights=(0.25, 0.5, 0.25)):
         super().__init__(template)
+        self.weights = weights
         self.previous_rows = [template.duplicate() for _ in TERMS]
         for row in self.previous_rows:
             row.set(0.0)
@@ -150,10 +152,9 @@ class NewmarkPower(FlowPower):
             p_old.copy(self.p_before)
             self.started = True
         weight = self.p_theta                                  # spent: p_bar^n
-        p_new.copy(weight)
-        weight.axpy(2.0, p_old)
-        weight.axpy(1.0, self.p_before)
-        weight.scale(0.25)
+        beta, b, c = self.weights
+        weight.set(0.0)
+        weight.maxpy([beta, b, c], [p_new, p_old, self.p_before])
         self.local += 0.5 * (self.weighted(weight, self.rows) +
                              self.weighted(weight, self.previous_rows))
         self.rows, self.previous_rows = self.previous_rows, self.rows

@@ -12,7 +12,7 @@ from petsc4py import PETSc
 from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
 from pdflow.flow.assembly import FlowMatrices, side_nodes
 from pdflow.flow.loads import add_point_source
-from pdflow.flow.implicit import ImplicitCouplingStep
+from pdflow.flow.implicit import ImplicitCouplingStep, newmark_weights
 from pdflow.flow.frozen import FrozenThetaStep
 from pdflow.flow.theta import ThetaStep
 from pdflow.loads import mean_ramp_factor
@@ -79,7 +79,8 @@ class FlowProblem:
             self.solver = ImplicitCouplingStep(
                 self.matrices, dt, properties.theta, dirichlet_rows=rows,
                 dirichlet_values=drained, floor=floor, content_form=content_form,
-                factor=implicit_factor, cavitation_solve=cavitation_solve)
+                factor=implicit_factor, cavitation_solve=cavitation_solve,
+                weights=newmark_weights(flow_scene["coupling_gamma"]))
         elif fractured:
             self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                     dirichlet_values=drained, floor=floor,

@@ -81,8 +81,6 @@ class ThetaStep:
                       change's jumps, and ``content_changed`` says they hold one
     """
 
-    POWER = FlowPower              # the energy account (output.energy): rows times p_theta
-
     def __init__(self, matrices, dt, theta=0.5, dirichlet_rows=(), dirichlet_values=0.0,
                  floor=None, content_form=False, cavitation_solve="split"):
         self._prepare(matrices, dt, theta, dirichlet_rows, dirichlet_values, floor,
@@ -170,11 +168,15 @@ class ThetaStep:
         return ksp
 
     def track_power(self):
-        """Account the step's energies from now on (``POWER``, output.energy)."""
-        self.power = self.POWER(self._rhs)
+        """Account the step's energies from now on (output.energy)."""
+        self.power = self._power_account()
         self._divergence = self._rhs.duplicate()
         # the floor's vapour source or the pressure before its raise, for the account
         self._floor_record = self._rhs.duplicate() if self.floor is not None else None
+
+    def _power_account(self):
+        """The step's rows weighted by p_theta (``FlowPower``)."""
+        return FlowPower(self._rhs)
 
     def system_scale(self):
         """The factor the system matrix A = S + theta dt H is held multiplied by."""

@@ -43,7 +43,7 @@ FORMAT, VERSION = "pdflow-checkpoint", 1
 
 #: fields added after runs and checkpoints were made, whose default is what those runs did:
 #: hashed only when set to something else, so that the earlier hashes still match
-LATER_DEFAULTS = {("flow", "cavitation"): "split"}
+LATER_DEFAULTS = {("flow", "cavitation"): "split", ("flow", "coupling_gamma"): 0.5}
 
 
 def scene_hash(scene):

@@ -192,6 +192,10 @@ def check_coupling_step(scene):
     """What the implicit coupling does not yet carry is refused, not silently dropped."""
     flow = scene["flow"]
     if flow["coupling_step"] != "implicit":
+        if flow["coupling_gamma"] != 0.5:
+            raise SceneError(f"flow.coupling_gamma = {flow['coupling_gamma']:g} needs "
+                             "flow.coupling_step = implicit: the staggered step has no "
+                             "pressure average to damp")
         return
     if flow["coupling"] != "fe":
         raise SceneError(f"flow.coupling_step = implicit needs flow.coupling = fe (got "

@@ -168,6 +168,12 @@ FLOW = Section({
                                 "solid's increment of the same step, Newmark's average in "
                                 "the momentum row (dt bounded by the drained solid; needs "
                                 "coupling fe and fracture.volume_coupling conserved)"),
+    "coupling_gamma": Number(default=0.5, unit="-", low=0.5, high=1.5,
+                             doc="Newmark's gamma of the implicit coupling's pressure average "
+                                 "in the momentum row: 0.5 the trapezoidal (1/4, 1/2, 1/4), "
+                                 "second order and undamped; above it the undrained modes the "
+                                 "step does not resolve decay (0.6: by 0.82 a step) at a first-"
+                                 "order lag of (gamma - 0.5) dt; 1.5 the new pressure alone"),
     "preconditioner": Choice(("bjacobi", "mg"), default=None,
                              doc="short form of solver.pc_type: bjacobi, block Jacobi / "
                                  "ICC(1), fastest on small grids and one rank; mg, pdflow's "

@@ -9,6 +9,7 @@ import pytest
 
 from conftest import read_history, read_summary
 from pdflow.scene import load_scene
+from pdflow.flow.implicit import newmark_weights
 from pdflow.verification import fracture
 
 IMPLICIT = ["--set", "flow.coupling_step=implicit"]
@@ -16,6 +17,30 @@ IMPLICIT = ["--set", "flow.coupling_step=implicit"]
 
 def sets(*overrides):
     return sum((["--set", o] for o in overrides), [])
+
+
+@pytest.mark.parametrize("gamma", [0.5, 0.6, 1.0, 1.5])
+def test_newmarks_average_keeps_the_drained_bound_and_damps_the_undrained_modes(gamma):
+    """One mode, m (z^2 - 2 z + 1) + dt^2 k z + dt^2 K (beta z^2 + b z + c) = 0: for any
+    undrained stiffness K its roots stay in the unit circle up to the drained bound
+    k dt^2 = 4 m, and as K dt^2 / m grows their modulus tends to sqrt(c / beta): 1 at gamma
+    1/2 (no damping), 0.818 at 0.6, 1/3 at 1, 0 at 3/2 (p^{n+1} alone)."""
+    beta, b, c = newmark_weights(gamma)
+    assert beta + b + c == pytest.approx(1.0, abs=1e-15)
+    assert beta - c == pytest.approx(gamma - 0.5, abs=1e-15)       # the force's lag / dt
+    largest = 0.0
+    for k in np.linspace(0.0, 3.999, 41):
+        for K in np.logspace(-3, 8, 45):
+            roots = np.roots([1.0 + K * beta, -2.0 + k + K * b, 1.0 + K * c])
+            largest = max(largest, np.abs(roots).max())
+    assert largest <= 1.0 + 1e-9
+    stiff = np.abs(np.roots([1.0 + 1e9 * beta, -2.0 + 1.0 + 1e9 * b, 1.0 + 1e9 * c])).max()
+    assert stiff == pytest.approx(np.sqrt(c / beta), abs=1e-4)
+    expected = {0.5: 1.0, 0.6: 0.8182, 1.0: 0.3333, 1.5: 0.0}[gamma]
+    assert np.sqrt(c / beta) == pytest.approx(expected, abs=1e-4)
+    # past the drained bound a mode the pressure barely stiffens grows, damped or not
+    beyond = np.abs(np.roots([1.0 + 0.01 * beta, -2.0 + 4.2 + 0.01 * b, 1.0 + 0.01 * c])).max()
+    assert beyond > 1.5
 
 
 @pytest.mark.slow

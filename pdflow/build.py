@@ -113,14 +113,16 @@ def build_dynamic(scene, comm):
         model, flow_problem = CentralDifference(grid, solid, loads, dt, stages, damping), None
     else:
         frac = scene["fracture"]
-        implicit = ImplicitPoroelastic.coupling_factor(
-            dt, solid.material.rho, grid.dx, damping,
-            newmark_weights(flow["coupling_gamma"])[0]) if implicit_coupling(scene) else None
+        implicit = None
+        if implicit_coupling(scene):
+            weights = newmark_weights(flow["coupling_gamma"])
+            implicit = (ImplicitPoroelastic.coupling_factor(
+                dt, solid.material.rho, grid.dx, damping, weights[0]), weights)
         flow_problem = FlowProblem(grid, poro, flow, scene["boundaries"], dt,
                                    fractured=frac is not None,
                                    content_form=frac is not None and
                                    frac["volume_coupling"] == "conserved",
-                                   implicit_factor=implicit)
+                                   implicit=implicit)
         model = poroelastic_model(scene, grid, solid, loads, dt, stages, flow_problem, poro,
                                   damping)
     return Simulation(scene, comm, grid, family, model, dt, bound,

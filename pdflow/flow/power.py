@@ -136,7 +136,7 @@ class NewmarkPower(FlowPower):
     steps. The previous step's rows and p^{n-1} are kept (zero rows and p^{-1} = p^0 before
     the first step, as the solid's v^{-1/2})."""
 
-    def __init__(self, template, weights=(0.25, 0.5, 0.25)):
+    def __init__(self, template, weights):
         super().__init__(template)
         self.weights = weights
         self.previous_rows = [template.duplicate() for _ in TERMS]

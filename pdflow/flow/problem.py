@@ -12,7 +12,7 @@ from petsc4py import PETSc
 from pdflow.boundaries import NORMAL_X_SIGNS, NORMAL_Y_SIGNS
 from pdflow.flow.assembly import FlowMatrices, side_nodes
 from pdflow.flow.loads import add_point_source
-from pdflow.flow.implicit import ImplicitCouplingStep, newmark_weights
+from pdflow.flow.implicit import ImplicitCouplingStep
 from pdflow.flow.frozen import FrozenThetaStep
 from pdflow.flow.theta import ThetaStep
 from pdflow.loads import mean_ramp_factor
@@ -53,7 +53,7 @@ class FlowProblem:
     what a cavitation floor (``flow.min_pressure``) bounds."""
 
     def __init__(self, grid, properties, flow_scene, solid_kinds, dt, fractured=False,
-                 content_form=False, implicit_factor=None):
+                 content_form=False, implicit=None):
         self.grid, self.properties = grid, properties
         self.da = PETSc.DMDA().create(
             dim=2, sizes=(grid.nx, grid.ny), dof=1, stencil_width=1, stencil_type="box",
@@ -64,7 +64,7 @@ class FlowProblem:
                                      properties.mobility, properties.biot, mirror=mirror,
                                      momentum_biot=properties.biot if fractured else None,
                                      lumped_storage=flow_scene["storage_matrix"] == "lumped",
-                                     assembled_coupling=implicit_factor is not None)
+                                     assembled_coupling=implicit is not None)
         rows = [side_nodes(self.da, side) for side, kind in flow_scene["boundaries"].items()
                 if kind == "drained"]
         rows = np.unique(np.concatenate(rows)) if rows else np.zeros(0, dtype=PETSc.IntType)
@@ -75,12 +75,12 @@ class FlowProblem:
         floor = flow_scene["min_pressure"] - self.initial_pressure
         floor = floor if np.isfinite(floor) else None
         cavitation_solve = flow_scene["cavitation"]
-        if implicit_factor is not None:
+        if implicit is not None:                # (C, newmark_weights) of the implicit step
+            factor, weights = implicit
             self.solver = ImplicitCouplingStep(
                 self.matrices, dt, properties.theta, dirichlet_rows=rows,
                 dirichlet_values=drained, floor=floor, content_form=content_form,
-                factor=implicit_factor, cavitation_solve=cavitation_solve,
-                weights=newmark_weights(flow_scene["coupling_gamma"]))
+                factor=factor, cavitation_solve=cavitation_solve, weights=weights)
         elif fractured:
             self.solver = ThetaStep(self.matrices, dt, properties.theta, dirichlet_rows=rows,
                                     dirichlet_values=drained, floor=floor,

@@ -20,11 +20,14 @@ with several grids OUTDIR/ratio_vs_dx.png plots the saturated / dry ratio agains
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
         [--cases dry saturated injection] [--set k=v ...] [--data PATH] [--read-only]
-        [--list | --task N]
+        [--recorded CSV] [--list | --task N]
 
 On a cluster each run can be one task of an array job (jobs/slurm/pdflow-study-array.sbatch):
 ``--list`` prints the runs, ``--task N`` makes the N-th alone, and ``--read-only`` with the
-same grids and steps writes the tables from the finished runs.
+same grids and steps writes the tables from the finished runs. ``--recorded CSV`` (with
+``--read-only``) lets a stored convergence table stand for the runs not found in OUTDIR, so
+that the ratios, verdicts, figure and ``--data`` come out whole on a machine that holds only
+some of the runs; the event tables are of the runs found.
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -196,6 +199,31 @@ def measure(variant, case, run, summary, dx, factor):
     return row
 
 
+def read_recorded(path):
+    """The rows of a stored convergence table (``--data``'s columns), numbers as numbers."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for key in CONVERGENCE_COLUMNS[2:]:
+            r[key] = int(r[key]) if key == "events" else float(r[key])
+    return rows
+
+
+def recorded_row(table, variant, case, dx, factor):
+    """The stored row standing for run (variant, case, dx, dt factor), or None: a row is
+    the first step's when its dt is the largest stored for its variant, case and dx, and
+    factor f's when its dt is f times that one."""
+    same = [r for r in table if (r["variant"], r["case"]) == (variant, case) and
+            np.isclose(r["dx"], dx, rtol=1e-9)]
+    if not same:
+        return None
+    first = max(r["dt"] for r in same)
+    for r in same:
+        if np.isclose(r["dt"], factor * first, rtol=1e-9):
+            return dict(r, dt_factor=factor, status="recorded")
+    return None
+
+
 def event_measures(h, events):
     """The first forerunning event's time and distance ahead of the tip, the events at least
     FAR ahead and the farthest, how many zones joined the main crack, and the largest jump of
@@ -348,6 +376,12 @@ def markdown(rows, claims):
              "max p ahead of the tip [MPa] | wall [s] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        if r["status"] == "recorded":
+            lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | {r['dt']:.3g} | "
+                         f"recorded | - / {r['crack_0.5ms']:.3f} / - / {r['crack_1ms']:.3f} | "
+                         f"- / {r['front_0.5ms']:.3f} / - / {r['front_1ms']:.3f} | "
+                         f"{r['events']} | | | |")
+            continue
         if r["status"] != "done":
             lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | | {r['status']} "
                          "| | | | | | |")
@@ -460,6 +494,11 @@ def main():
                              "relative difference of the crack at 0.5 and 1 ms")
     parser.add_argument("--read-only", action="store_true",
                         help="read the finished runs, run nothing (tables of what exists)")
+    parser.add_argument("--recorded", metavar="CSV",
+                        help="with --read-only, a stored convergence table whose rows stand "
+                             "for the runs not found here (a machine that lost its outputs, "
+                             "tasks run elsewhere): they enter the ratios, the verdicts, the "
+                             "figure and --data, not the event tables")
     parser.add_argument("--list", action="store_true",
                         help="print the study's runs, one line of this script's arguments "
                              "each (an array job's tasks: jobs/study_task.sh), run nothing")
@@ -478,6 +517,7 @@ def main():
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     rows, claims, ratios = [], {}, {}
+    recorded = read_recorded(args.recorded) if args.recorded else []
     for dx in args.dx:
         for factor in args.dt_factors:
             for variant in args.only:
@@ -493,7 +533,9 @@ def main():
                                                      args.read_only)
                     run, summary = run_one(out, scene_name, overrides, args.ranks,
                                            args.read_only)
-                    found.append(measure(variant, case, run, summary, dx, factor))
+                    stored = recorded_row(recorded, variant, case, dx, factor) \
+                        if summary["status"] == "not run" else None
+                    found.append(stored or measure(variant, case, run, summary, dx, factor))
                     print(json.dumps(found[-1]), flush=True)
                 # a variant that leaves the dry case alone compares with the default's dry run
                 default_dry = [r for r in rows if r["variant"] == "default" and
@@ -507,7 +549,7 @@ def main():
     if args.task is not None:
         return 0
     write_csv(outdir / "study.csv", rows, COLUMNS)
-    done = [r for r in rows if r["status"] == "done"]
+    done = [r for r in rows if r["status"] in ("done", "recorded")]
     write_csv(outdir / "convergence.csv", done, CONVERGENCE_COLUMNS)
     if args.data:
         Path(args.data).parent.mkdir(parents=True, exist_ok=True)

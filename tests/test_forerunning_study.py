@@ -116,3 +116,30 @@ def test_a_study_of_case_3_alone_draws_no_ratio_figure(study, tmp_path, monkeypa
     assert study.main() == 0
     assert figure.read_bytes() == b"the figure of the study of cases 1 and 2"
     assert "| default | injection | 0.005 |" in (tmp_path / "study.md").read_text()
+
+
+def test_recorded_rows_stand_for_the_runs_a_machine_has_lost(study, tmp_path, monkeypatch):
+    """A stored table's rows enter the ratios, the figure and --data as the runs would: the
+    half step is told from the first by its dt, and the table written again is the stored one."""
+    columns = study.CONVERGENCE_COLUMNS
+    stored = [("default", "dry", 0.005, 2e-6, 1.30, 0.80), ("default", "saturated", 0.005, 2e-7, 0.65, 0.40),
+              ("default", "dry", 0.005, 1e-6, 1.25, 0.81), ("default", "saturated", 0.005, 1e-7, 0.75, 0.42),
+              ("default", "dry", 0.0025, 1e-6, 1.28, 0.82), ("default", "saturated", 0.0025, 1e-7, 0.96, 0.50)]
+    table = tmp_path / "stored.csv"
+    with open(table, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(columns)
+        for variant, case, dx, dt, crack, half in stored:
+            writer.writerow([variant, case, dx, dt, 2.0, half, crack, half, crack, 3])
+    out = tmp_path / "study"
+    monkeypatch.setattr("sys.argv", ["forerunning_study.py", "-o", str(out), "--cases", "dry",
+                                     "saturated", "--only", "default", "--dx", "0.005", "0.0025",
+                                     "--dt-factors", "1", "0.5", "--read-only", "--recorded",
+                                     str(table), "--data", str(tmp_path / "again.csv")])
+    assert study.main() == 0
+    with open(table, newline="") as a, open(tmp_path / "again.csv", newline="") as b:
+        assert sorted(csv.reader(a)) == sorted(csv.reader(b))
+    text = (out / "study.md").read_text()
+    assert "5: 0.500 [0.500, 0.600]" in text        # 0.65 / 1.30 at dt, 0.75 / 1.25 at dt / 2
+    assert "2.5: 0.750" in text                     # 0.96 / 1.28; no half step stored there
+    assert (out / "ratio_vs_dx.png").stat().st_size > 0

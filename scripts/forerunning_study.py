@@ -20,14 +20,16 @@ with several grids OUTDIR/ratio_vs_dx.png plots the saturated / dry ratio agains
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
         [--cases dry saturated injection] [--set k=v ...] [--data PATH] [--read-only]
-        [--recorded CSV] [--list | --task N]
+        [--study-data PATH] [--recorded CSV] [--list | --task N]
 
 On a cluster each run can be one task of an array job (jobs/slurm/pdflow-study-array.sbatch):
 ``--list`` prints the runs, ``--task N`` makes the N-th alone, and ``--read-only`` with the
 same grids and steps writes the tables from the finished runs. ``--recorded CSV`` (with
 ``--read-only``) lets a stored convergence table stand for the runs not found in OUTDIR, so
 that the ratios, verdicts, figure and ``--data`` come out whole on a machine that holds only
-some of the runs; the event tables are of the runs found.
+some of the runs; ``--study-data PATH`` writes every measure of the runs (study.csv's
+columns, docs/data/forerunning_study.csv), and such a table, read by ``--recorded``, gives
+the event tables too.
 
 The default reconstruction is the built-in scenes' (docs/forerunning.md); ``--set`` goes to
 every run (a larger specimen, say: ``--set domain.width=2.0``).
@@ -199,13 +201,22 @@ def measure(variant, case, run, summary, dx, factor):
     return row
 
 
+#: the statuses of a row whose every measure is known (a run read here, or a stored row of
+#: ``--study-data``'s columns); a stored row of ``--data``'s columns alone is "recorded"
+MEASURED = ("done", "recorded in full")
+COUNTS = ("events", "edge_damage", "far_events", "joins")
+
+
 def read_recorded(path):
-    """The rows of a stored convergence table (``--data``'s columns), numbers as numbers."""
+    """The rows of a stored table (``--data``'s or ``--study-data``'s columns), numbers as
+    numbers, an empty cell as None."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     for r in rows:
-        for key in CONVERGENCE_COLUMNS[2:]:
-            r[key] = int(r[key]) if key == "events" else float(r[key])
+        for key, text in r.items():
+            if key not in ("variant", "case", "status"):
+                r[key] = None if text in ("", None) else int(text) if key in COUNTS \
+                    else float(text)
     return rows
 
 
@@ -220,7 +231,8 @@ def recorded_row(table, variant, case, dx, factor):
     first = max(r["dt"] for r in same)
     for r in same:
         if np.isclose(r["dt"], factor * first, rtol=1e-9):
-            return dict(r, dt_factor=factor, status="recorded")
+            full = all(key in r for key in COLUMNS)
+            return dict(r, dt_factor=factor, status="recorded in full" if full else "recorded")
     return None
 
 
@@ -306,7 +318,7 @@ def event_markdown(rows):
              "farthest ahead [mm] | joins | largest jump [mm] | first event [us] | "
              "its distance ahead [mm] |", "|---" * 11 + "|"]
     for r in rows:
-        if r["status"] == "done":
+        if r["status"] in MEASURED:
             lines.append(f"| {r['variant']} | {r['case']} | {r['dx'] * 1e3:.3g} | "
                          f"{r['dt_factor']:g} | {r['events']} | {r['far_events']} | "
                          f"{scaled(r['farthest_ahead'], 1e3)} | {r['joins']} | "
@@ -324,7 +336,7 @@ def event_verdicts(rows):
     def judge(counts):
         return "holds" if min(counts) > 0 else "fails" if max(counts) == 0 else "not settled"
     out = {}
-    for r in (r for r in rows if r["status"] == "done"):
+    for r in (r for r in rows if r["status"] in MEASURED):
         out.setdefault((r["variant"], r["case"]), []).append(r)
     lines = [f"| variant | case | runs | events | at least {FAR * 1e3:g} mm ahead | "
              "forerunning occurs | joins | largest jump [mm] | advances by jumps |",
@@ -382,7 +394,7 @@ def markdown(rows, claims):
                          f"- / {r['front_0.5ms']:.3f} / - / {r['front_1ms']:.3f} | "
                          f"{r['events']} | | | |")
             continue
-        if r["status"] != "done":
+        if r["status"] not in MEASURED:
             lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | | {r['status']} "
                          "| | | | | | |")
             continue
@@ -390,7 +402,8 @@ def markdown(rows, claims):
         front = " / ".join(cell(r[f"front_{t * 1e3:g}ms"], ".3f") for t in TIMES)
         pressure = cell(None if r["max_pressure_ahead"] is None else
                         r["max_pressure_ahead"] / 1e6, ".3g")
-        lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | {r['dt']:.3g} | done | "
+        lines.append(f"| {r['variant']} | {r['case']} | {r['dx']:g} | {r['dt']:.3g} | "
+                     f"{r['status']} | "
                      f"{crack} | {front} | "
                      f"{r['events']} ({r['edge_damage']}) | {cell(r['mean_tip_speed'], '.4g')} | "
                      f"{pressure} | {r['wall_time']:.0f} |")
@@ -488,6 +501,9 @@ def main():
                         choices=[case for case, _ in CASES],
                         help="the cases to run (the claim needs dry and saturated)")
     parser.add_argument("--data", help="also write the convergence table here")
+    parser.add_argument("--study-data", metavar="PATH",
+                        help="also write every measure of the runs (study.csv's columns) "
+                             "here: a table --recorded reads with the event tables too")
     parser.add_argument("--compare", metavar="CSV",
                         help="compare the finished runs with a stored convergence table "
                              "(same variant, case, dx and dt) and report the largest "
@@ -495,10 +511,10 @@ def main():
     parser.add_argument("--read-only", action="store_true",
                         help="read the finished runs, run nothing (tables of what exists)")
     parser.add_argument("--recorded", metavar="CSV",
-                        help="with --read-only, a stored convergence table whose rows stand "
-                             "for the runs not found here (a machine that lost its outputs, "
-                             "tasks run elsewhere): they enter the ratios, the verdicts, the "
-                             "figure and --data, not the event tables")
+                        help="with --read-only, a stored table whose rows stand for the runs "
+                             "not found here (a machine that lost its outputs, tasks run "
+                             "elsewhere): they enter the ratios, the verdicts, the figure and "
+                             "--data, and the event tables where the table is --study-data's")
     parser.add_argument("--list", action="store_true",
                         help="print the study's runs, one line of this script's arguments "
                              "each (an array job's tasks: jobs/study_task.sh), run nothing")
@@ -549,11 +565,14 @@ def main():
     if args.task is not None:
         return 0
     write_csv(outdir / "study.csv", rows, COLUMNS)
-    done = [r for r in rows if r["status"] in ("done", "recorded")]
+    done = [r for r in rows if r["status"] in MEASURED + ("recorded",)]
     write_csv(outdir / "convergence.csv", done, CONVERGENCE_COLUMNS)
-    if args.data:
-        Path(args.data).parent.mkdir(parents=True, exist_ok=True)
-        write_csv(args.data, done, CONVERGENCE_COLUMNS)
+    for path, found, columns in ((args.data, done, CONVERGENCE_COLUMNS),
+                                 (args.study_data, [r for r in rows if r["status"] in MEASURED],
+                                  COLUMNS)):
+        if path:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            write_csv(path, found, columns)
     if len(args.dx) > 1 and any(c is not None for c in ratios.values()):
         plot_ratios(outdir / "ratio_vs_dx.png", ratios)     # none for case 3 alone
     text = markdown(rows, claims)

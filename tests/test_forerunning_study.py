@@ -143,3 +143,27 @@ def test_recorded_rows_stand_for_the_runs_a_machine_has_lost(study, tmp_path, mo
     assert "5: 0.500 [0.500, 0.600]" in text        # 0.65 / 1.30 at dt, 0.75 / 1.25 at dt / 2
     assert "2.5: 0.750" in text                     # 0.96 / 1.28; no half step stored there
     assert (out / "ratio_vs_dx.png").stat().st_size > 0
+
+
+def test_a_table_of_every_measure_gives_the_event_tables_again(study, tmp_path, monkeypatch):
+    """--study-data's table read by --recorded stands for the run in the event tables too."""
+    row = {c: "" for c in study.COLUMNS}
+    row.update(variant="default", case="saturated", dx=0.005, dt=2e-7, dt_factor=1.0, m_r=2.0,
+               status="done", events=7, edge_damage=0, far_events=4, farthest_ahead=0.123,
+               joins=5, largest_jump=0.0425, first_event_time=3.25e-5, first_event_ahead=0.0175,
+               mean_tip_speed=812.0, max_pressure_ahead=2.5e5, wall_time=60.0,
+               **{f"{m}_{t * 1e3:g}ms": 0.4 for m in ("crack", "front") for t in study.TIMES})
+    table = tmp_path / "stored.csv"
+    study.write_csv(table, [row], study.COLUMNS)
+    out = tmp_path / "study"
+    monkeypatch.setattr("sys.argv", ["forerunning_study.py", "-o", str(out), "--cases",
+                                     "saturated", "--only", "default", "--read-only",
+                                     "--recorded", str(table), "--study-data",
+                                     str(tmp_path / "again.csv")])
+    assert study.main() == 0
+    text = (out / "study.md").read_text()
+    assert "| default | saturated | 5 | 1 | 7 | 4 | 123 | 5 | 42.5 | 32.5 | 17.5 |" in text
+    assert "| default | saturated | 1 | 7-7 | 4-4 | holds | 5-5 | 42.5-42.5 | holds |" in text
+    again = study.read_recorded(tmp_path / "again.csv")
+    assert [(r["first_event_time"], r["joins"], r["status"]) for r in again] == \
+        [(3.25e-5, 5, "recorded in full")]

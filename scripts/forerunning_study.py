@@ -20,12 +20,12 @@ with several grids OUTDIR/ratio_vs_dx.png plots the saturated / dry ratio agains
     python scripts/forerunning_study.py [-o pdflow-out/forerunning-study] [--ranks 2]
         [--dx 0.005 ...] [--dt-factors 1 ...] [--only VARIANT ...]
         [--cases dry saturated injection] [--set k=v ...] [--data PATH] [--read-only]
-        [--study-data PATH] [--recorded CSV] [--list | --task N]
+        [--study-data PATH] [--recorded CSV ...] [--list | --task N]
 
 On a cluster each run can be one task of an array job (jobs/slurm/pdflow-study-array.sbatch):
 ``--list`` prints the runs, ``--task N`` makes the N-th alone, and ``--read-only`` with the
-same grids and steps writes the tables from the finished runs. ``--recorded CSV`` (with
-``--read-only``) lets a stored convergence table stand for the runs not found in OUTDIR, so
+same grids and steps writes the tables from the finished runs. ``--recorded CSV ...`` (with
+``--read-only``) lets stored tables stand for the runs not found in OUTDIR, so
 that the ratios, verdicts, figure and ``--data`` come out whole on a machine that holds only
 some of the runs; ``--study-data PATH`` writes every measure of the runs (study.csv's
 columns, docs/data/forerunning_study.csv), and such a table, read by ``--recorded``, gives
@@ -229,10 +229,11 @@ def recorded_row(table, variant, case, dx, factor):
     if not same:
         return None
     first = max(r["dt"] for r in same)
-    for r in same:
+    full = [r for r in same if all(key in r for key in COLUMNS)]
+    for r in full + same:             # a row of every measure first
         if np.isclose(r["dt"], factor * first, rtol=1e-9):
-            full = all(key in r for key in COLUMNS)
-            return dict(r, dt_factor=factor, status="recorded in full" if full else "recorded")
+            return dict(r, dt_factor=factor,
+                        status="recorded in full" if r in full else "recorded")
     return None
 
 
@@ -510,8 +511,8 @@ def main():
                              "relative difference of the crack at 0.5 and 1 ms")
     parser.add_argument("--read-only", action="store_true",
                         help="read the finished runs, run nothing (tables of what exists)")
-    parser.add_argument("--recorded", metavar="CSV",
-                        help="with --read-only, a stored table whose rows stand for the runs "
+    parser.add_argument("--recorded", metavar="CSV", nargs="+", default=[],
+                        help="with --read-only, stored tables whose rows stand for the runs "
                              "not found here (a machine that lost its outputs, tasks run "
                              "elsewhere): they enter the ratios, the verdicts, the figure and "
                              "--data, and the event tables where the table is --study-data's")
@@ -533,7 +534,7 @@ def main():
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     rows, claims, ratios = [], {}, {}
-    recorded = read_recorded(args.recorded) if args.recorded else []
+    recorded = [r for path in args.recorded for r in read_recorded(path)]
     for dx in args.dx:
         for factor in args.dt_factors:
             for variant in args.only:

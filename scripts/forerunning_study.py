@@ -566,9 +566,9 @@ def main():
     if args.task is not None:
         return 0
     write_csv(outdir / "study.csv", rows, COLUMNS)
-    done = [r for r in rows if r["status"] in MEASURED + ("recorded",)]
-    write_csv(outdir / "convergence.csv", done, CONVERGENCE_COLUMNS)
-    for path, found, columns in ((args.data, done, CONVERGENCE_COLUMNS),
+    tabled = [r for r in rows if r["status"] in MEASURED + ("recorded",)]
+    write_csv(outdir / "convergence.csv", tabled, CONVERGENCE_COLUMNS)
+    for path, found, columns in ((args.data, tabled, CONVERGENCE_COLUMNS),
                                  (args.study_data, [r for r in rows if r["status"] in MEASURED],
                                   COLUMNS)):
         if path:
